@@ -18,9 +18,6 @@ from common import ALT_M, VT_MPS, fmt_stats, machine, result_line, stats
 
 PY = sys.executable
 TRIM_ARGS = ["trim", "f16", "--speed-mps", f"{VT_MPS:.8f}", "--altitude-m", f"{ALT_M:.4f}"]
-# the CLI's trim, run the same way if the `bmfcp trim f16` entry point cannot load the F-16 yet
-FALLBACK = ("import sys; from bmfcp.forces.f16_registry import register_all; register_all(); "
-            "from bmfcp.boundary.cli import main; sys.exit(main(sys.argv[1:]))")
 JSBSIM = ("import jsbsim; f = jsbsim.FGFDMExec(None); f.set_debug_level(0); f.load_model('f16'); "
           "f.disable_output(); f.set_dt(1/120); f['ic/h-sl-ft'] = 10013.0; f['ic/vt-fps'] = 565.6854; "
           "f.run_ic(); f['propulsion/set-running'] = -1; f['simulation/do_simple_trim'] = 1; "
@@ -44,15 +41,8 @@ def main(argv=None):
     cache = tempfile.mkdtemp(prefix="bmfcp-jax-cache-")
     env = {**base, "BMFCP_JAX_CACHE": cache}
     cli = [PY, "-m", "bmfcp.boundary.cli"] + TRIM_ARGS
-    try:
-        cold = run(cli, env)
-        mode = "bmfcp trim f16 (python -m bmfcp.boundary.cli)"
-    except RuntimeError:
-        cli = [PY, "-c", FALLBACK] + TRIM_ARGS
-        cache = tempfile.mkdtemp(prefix="bmfcp-jax-cache-")
-        env = {**base, "BMFCP_JAX_CACHE": cache}
-        cold = run(cli, env)
-        mode = "bmfcp trim f16 (CLI main after register_all())"
+    cold = run(cli, env)
+    mode = "bmfcp trim f16 (python -m bmfcp.boundary.cli)"
     warm = [run(cli, env) for _ in range(args.repeats)]
     imp = [run([PY, "-c", "import bmfcp"], env) for _ in range(args.repeats)]
     nocache = run(cli, {**base, "BMFCP_JAX_CACHE": "off"})

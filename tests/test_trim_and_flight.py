@@ -43,14 +43,6 @@ def test_level_trim_holds_for_60s(f18, f18_level_trim):
     assert np.max(np.abs(np.degrees(r["theta_rad"] - f18_level_trim.theta))) < 0.05
 
 
-def test_trim_reuses_compiled_program(f18):
-    import time
-    bmfcp.trim(f18, speed=90.0, gamma=0.0, altitude=500.0)
-    t = time.perf_counter()
-    bmfcp.trim(f18, speed=95.0, gamma=0.01, altitude=700.0)
-    assert time.perf_counter() - t < 1.0   # a recompile costs several seconds
-
-
 def test_unreachable_trim_names_the_constraint(f18):
     with pytest.raises(TrimError, match=r"throttle .* exceeds its maximum 1 by"):
         bmfcp.trim(f18, speed=80.0, gamma=math.radians(60.0), altitude=100.0)

@@ -27,6 +27,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from bmfcp.coords import dcm_from_quat, euler_from_quat, gamma_chi_from_velocity, velocity_body_from_air_data
+from bmfcp.motion import program_cache
 from bmfcp.motion.aircraft import Aircraft
 from bmfcp.motion.equations import derivatives, update_disc_states
 from bmfcp.motion.state import N_RIGID, make_state
@@ -152,8 +153,7 @@ def _newton(aircraft, z0, speed, gamma_target, altitude, heading, throttle_fixed
     return _newton_loop(R, z0, max_iter, tol, n_angles=6, max_angle_step=0.1)
 
 
-@eqx.filter_jit
-def _solve(aircraft, z0, speed, gamma_target, altitude, heading, throttle_fixed, spec_value, pitch_rate,
+def _solve_program(aircraft, z0, speed, gamma_target, altitude, heading, throttle_fixed, spec_value, pitch_rate,
            mode: str, maneuver: str, spec: str, guess_substates: bool):
     """The whole trim as one compiled program (so a fresh process dispatches no op by op):
     the sub-model states' first guess, Newton, and the quantities reported from the solution."""
@@ -171,9 +171,13 @@ def _solve(aircraft, z0, speed, gamma_target, altitude, heading, throttle_fixed,
     return z, r, k, c, u, gam, euler_from_quat(c[3:7])
 
 
+_solve = eqx.filter_jit(_solve_program)
+
+
 def _newton_loop(R, z0, max_iter, tol, n_angles, max_angle_step):
     """Damped Newton (exact Jacobian, step limited on the first ``n_angles`` unknowns, halving
     backtracking on the residual norm) as a traceable ``lax.while_loop``."""
+    R = jax.jit(R)        # traced once: its Jacobian and the line search reuse the trace
     Jf = jax.jacfwd(R)
 
     def cond(s):
@@ -209,8 +213,7 @@ def _rest_state(aircraft, z, heading):
                       jnp.zeros(3), z[2:2 + ns])
 
 
-@eqx.filter_jit
-def _rest_newton(aircraft, z0, u, heading, max_iter: int = 80, tol: float = 1e-9):
+def _rest_program(aircraft, z0, u, heading, max_iter: int = 80, tol: float = 1e-9):
     def R(z):
         c = _rest_state(aircraft, z, heading)
         cdot = derivatives(aircraft, 0.0, c, u, jnp.zeros(3))
@@ -218,6 +221,9 @@ def _rest_newton(aircraft, z0, u, heading, max_iter: int = 80, tol: float = 1e-9
         a_down = (dcm_from_quat(c[3:7]).T @ cdot[7:10])[2]
         return jnp.concatenate([jnp.stack([a_down]), cdot[11:12], cdot[N_RIGID:]])
     return _newton_loop(R, z0, max_iter, tol, n_angles=2, max_angle_step=0.05)
+
+
+_rest_newton = eqx.filter_jit(_rest_program)
 
 
 def trim_at_rest(aircraft: Aircraft, controls=None, *, heading=0.0, altitude_guess=0.5, theta_guess=0.02,
@@ -237,7 +243,8 @@ def trim_at_rest(aircraft: Aircraft, controls=None, *, heading=0.0, altitude_gue
         c0 = _rest_state(aircraft, z0, float(heading))
         fc = update_disc_states(aircraft, 0.0, c0, u, jnp.zeros(3))
         z0 = z0.at[2:].set(aircraft.forces.initial_state(fc))
-    z, r, k = _rest_newton(aircraft, z0, u, jnp.asarray(float(heading)))
+    z, r, k = program_cache.call("trim_at_rest", _rest_program, _rest_newton,
+                                 (aircraft, z0, u, jnp.asarray(float(heading))), aircraft.fingerprint)
     z, r = np.asarray(z), np.asarray(r)
     rn = float(np.linalg.norm(r))
     converged = bool(np.all(np.isfinite(r)) and rn <= tol)
@@ -298,8 +305,10 @@ def trim(aircraft: Aircraft, *, speed, gamma=0.0, altitude=0.0, heading=0.0, thr
         z0 = jnp.asarray(z_head + z_mid + [0.0] * ns, dtype=float)
     else:
         z0 = jnp.asarray(initial_guess, dtype=float)
-    z, r, k, c, u, gam, eul = _solve(aircraft, z0, f(speed), f(gamma), f(altitude), f(heading), thr_fixed,
-                                     f(spec_value), q_pull, mode, maneuver, spec, initial_guess is None)
+    z, r, k, c, u, gam, eul = program_cache.call(
+        "trim", _solve_program, _solve, (aircraft, z0, f(speed), f(gamma), f(altitude), f(heading), thr_fixed,
+                                         f(spec_value), q_pull, mode, maneuver, spec, initial_guess is None),
+        aircraft.fingerprint)
     z, r, c, u, eul = (np.asarray(a) for a in (z, r, c, u, eul))
     res_names = ("u_dot", "v_dot", "w_dot", "p_dot", "q_dot", "r_dot") + \
         (("gamma_error",) if mode == "throttle" else ()) + \

@@ -26,7 +26,7 @@ def alpha_beta_from_velocity(v_air_b):
 
 def speed(v):
     """|v| with a finite derivative at v = 0 (where it is 0)."""
-    v2 = jnp.sum(v * v)
+    v2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2]  # written out: jnp.sum is a reduce kernel
     still = v2 < 1e-24
     return jnp.where(still, 0.0, jnp.sqrt(jnp.where(still, 1.0, v2)))
 
@@ -45,7 +45,11 @@ def R_wind_from_body(alpha, beta):
 
     The x axis of the result lies along the air-relative velocity.
     """
-    return rot_z(beta) @ rot_y(-alpha)
+    ca, sa, cb, sb = jnp.cos(alpha), jnp.sin(alpha), jnp.cos(beta), jnp.sin(beta)
+    # the product written out (two matrix products would be dot kernels of their own)
+    return jnp.stack([jnp.stack([cb * ca, sb, cb * sa]),
+                      jnp.stack([-sb * ca, cb, -sb * sa]),
+                      jnp.stack([-sa, 0.0 * ca, ca])])
 
 
 def R_path_from_ltp(gamma, chi):

@@ -139,7 +139,8 @@ def quat_from_dcm(R):
 
 
 def quat_normalize(q):
-    return q / jnp.sqrt(jnp.sum(q * q))
+    # the squared norm written out: jnp.sum would be a reduce kernel of its own
+    return q / jnp.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
 
 
 def quat_derivative(q, omega_b, gain=0.0):
@@ -152,6 +153,8 @@ def quat_derivative(q, omega_b, gain=0.0):
     # 0.5 * Omega(omega) q, written out
     qdot = 0.5 * jnp.stack([-p * q[1] - qq * q[2] - r * q[3], p * q[0] + r * q[2] - qq * q[3],
                             qq * q[0] - r * q[1] + p * q[3], r * q[0] + qq * q[1] - p * q[2]])
+    if isinstance(gain, (int, float)) and gain == 0.0:  # the default: skip the norm term (a reduce kernel)
+        return qdot
     return qdot + gain * (1.0 - jnp.sum(q * q)) * q
 
 

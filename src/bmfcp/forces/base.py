@@ -18,6 +18,7 @@ import equinox as eqx
 import jax.numpy as jnp
 from jaxtyping import Array, Float
 
+from bmfcp.coords import cross3
 from bmfcp.environment import Environment
 
 
@@ -38,11 +39,11 @@ class Wrench(eqx.Module):
     def from_force_at(force_b, r_point_b) -> "Wrench":
         """A force applied at ``r_point_b`` (body axes, measured from the CM): M = r x F."""
         force_b = jnp.asarray(force_b)
-        return Wrench(force_b, jnp.cross(r_point_b, force_b))
+        return Wrench(force_b, cross3(r_point_b, force_b))  # cross3 fuses; jnp.cross is extra kernels
 
     def transferred(self, r_ref_b) -> "Wrench":
         """This wrench given about a reference point ``r_ref_b`` (from the CM), moved to the CM."""
-        return Wrench(self.force_b, self.moment_b + jnp.cross(r_ref_b, self.force_b))
+        return Wrench(self.force_b, self.moment_b + cross3(r_ref_b, self.force_b))  # (cross3: fewer kernels)
 
 
 class FlightCondition(eqx.Module):

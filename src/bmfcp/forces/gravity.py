@@ -4,6 +4,7 @@ from __future__ import annotations
 import equinox as eqx
 import jax.numpy as jnp
 
+from bmfcp.coords import matvec3
 from bmfcp.forces.base import FlightCondition, Force, Wrench
 
 STANDARD_GRAVITY = 9.80665  # m/s^2, CGPM 1901 / ISO 80000-3
@@ -20,4 +21,5 @@ class UniformGravity(Force):
 
     def wrench(self, fc: FlightCondition) -> Wrench:
         w_ltp = jnp.stack([0.0, 0.0, fc.mass * self.g])
-        return Wrench(fc.R_b_from_ltp @ w_ltp, jnp.zeros(3))
+        # matvec3, written out: `@` is a dot kernel of its own
+        return Wrench(matvec3(fc.R_b_from_ltp, w_ltp), jnp.zeros(3))

@@ -30,6 +30,7 @@ from __future__ import annotations
 import equinox as eqx
 import jax.numpy as jnp
 
+from bmfcp.coords import cross3
 from bmfcp.forces.aero.daveml_aero import FTLBF, LBF, DaveMLInputs, with_atmosphere
 from bmfcp.forces.base import FlightCondition, Force, Wrench
 from bmfcp.params import daveml
@@ -116,7 +117,7 @@ class DaveMLEngine(Force):
         F = jnp.stack([out[k] * _FORCE_UNITS[units[k]] for k in THRUST_OUTPUTS])
         M = jnp.stack([out[k] * _MOMENT_UNITS[units[k]] if k in out else jnp.asarray(0.0)
                        for k in MOMENT_OUTPUTS])
-        return Wrench(F, jnp.cross(self.r_thrust_b, F) + M)
+        return Wrench(F, cross3(self.r_thrust_b, F) + M)  # cross3 fuses; jnp.cross is extra kernels
 
     def thrust(self, fc: FlightCondition, x):
         """Force along body x [N] at power state ``x = (power_pct,)``."""
@@ -126,7 +127,7 @@ class DaveMLEngine(Force):
         fc = with_atmosphere(fc, self.atmosphere)
         power = jnp.reshape(x, (1,))[0]
         w = self._file_wrench(fc, power)
-        gyro = jnp.cross(self.angular_momentum_b, fc.omega_b)
+        gyro = cross3(self.angular_momentum_b, fc.omega_b)
         return Wrench(w.force_b, w.moment_b + gyro), jnp.reshape(pdot(power, self.power_command(fc)), (1,))
 
     def initial_state(self, fc: FlightCondition):

@@ -71,22 +71,23 @@ def derivatives(aircraft: Aircraft, t, c, u, wind_ltp):
 def outputs(aircraft: Aircraft, fc: FlightCondition, c, u) -> dict:
     """o = h(c, d, i): named output channels in SI units and radians."""
     euler = euler_from_dcm(fc.R_b_from_ltp)
-    v_ltp = fc.R_b_from_ltp.T @ fc.v_b
+    v_ltp = mat_t_vec3(fc.R_b_from_ltp, fc.v_b)  # written out: `@` is a dot kernel of its own
     gamma, chi = gamma_chi_from_velocity(v_ltp)
+    track_speed = jnp.sqrt(v_ltp[0] * v_ltp[0] + v_ltp[1] * v_ltp[1] + v_ltp[2] * v_ltp[2])  # (no reduce kernel)
     out = {
         "north_m": c[0], "east_m": c[1], "altitude_m": -c[2],
         "phi_rad": euler[0], "theta_rad": euler[1], "psi_rad": euler[2],
         "u_mps": c[7], "v_mps": c[8], "w_mps": c[9],
         "p_radps": c[10], "q_radps": c[11], "r_radps": c[12],
         "airspeed_mps": fc.airspeed, "alpha_rad": fc.alpha, "beta_rad": fc.beta,
-        "track_speed_mps": jnp.sqrt(jnp.sum(v_ltp * v_ltp)), "gamma_rad": gamma, "chi_rad": chi,
+        "track_speed_mps": track_speed, "gamma_rad": gamma, "chi_rad": chi,
         "mach": fc.mach, "qbar_pa": fc.qbar,
         "wind_north_mps": fc.wind_ltp[0], "wind_east_mps": fc.wind_ltp[1], "wind_down_mps": fc.wind_ltp[2],
-        "quat_norm": jnp.sqrt(jnp.sum(c[QUAT] * c[QUAT])),
+        "quat_norm": jnp.sqrt(c[3] * c[3] + c[4] * c[4] + c[5] * c[5] + c[6] * c[6]),
     }
     for k, name in enumerate(aircraft.control_names):
         out[f"{name}_rad" if name != "throttle" else "throttle"] = u[k]
     for name, r_b in aircraft.points_b.items():
-        out[f"{name}_height_m"] = -(c[2] + (fc.R_b_from_ltp.T @ r_b)[2])
+        out[f"{name}_height_m"] = -(c[2] + mat_t_vec3(fc.R_b_from_ltp, r_b)[2])
     out.update(aircraft.forces.outputs(fc, c[N_RIGID:]))
     return out

@@ -167,6 +167,10 @@ class _Dim:
     extrap_lo: bool
     extrap_hi: bool
     interp: str  # linear | discrete | floor | ceiling
+    # first breakpoint and spacing when the breakpoints are evenly spaced (found at load time):
+    # the cell index is then arithmetic, not a search (fewer, fusible XLA kernels)
+    x0: float | None = None
+    h: float | None = None
 
 
 @dataclass(frozen=True)
@@ -220,12 +224,19 @@ def _dim_index(bp, x, d: _Dim):
             x = jnp.maximum(x, bp[0])
         if not d.extrap_hi:
             x = jnp.minimum(x, bp[-1])
+        if d.h is not None:
+            # evenly spaced breakpoints: the cell by arithmetic, elementwise and gather-free
+            # (a search or a count of breakpoints is a separate XLA kernel per axis)
+            s = (x - d.x0) / d.h
+            kf = jnp.clip(jnp.floor(s), 0.0, d.n - 2.0)
+            return kf.astype(jnp.int32), (x - (d.x0 + kf * d.h)) / d.h
         # the cell index by counting the inner breakpoints at or below x: the same as
-        # clip(searchsorted(bp, x, 'right') - 1, 0, n - 2) for increasing breakpoints, but
-        # elementwise (XLA fuses it) instead of a binary-search loop per axis and call
-        k = jnp.sum(bp[1:-1] <= x[..., None], axis=-1).astype(jnp.int32)
-        t = (x - bp[k]) / (bp[k + 1] - bp[k])
-        return k, t
+        # clip(searchsorted(bp, x, 'right') - 1, 0, n - 2) for increasing breakpoints, written as
+        # a sum of comparisons so that it fuses (jnp.sum would be a separate reduce kernel)
+        k = sum(((bp[j] <= x).astype(jnp.int32) for j in range(1, d.n - 1)),
+                jnp.zeros(jnp.shape(x), dtype=jnp.int32))
+        lo, hi = _take(bp, k), _take(bp, k + 1)
+        return k, (x - lo) / (hi - lo)
     # discrete variants: pick one node
     x = jnp.clip(x, bp[0], bp[-1])
     below = jnp.clip(jnp.searchsorted(bp, x, side="right") - 1, 0, d.n - 1)  # largest bp <= x
@@ -240,21 +251,34 @@ def _dim_index(bp, x, d: _Dim):
     return k, (j - k).astype(jnp.float64)
 
 
+def _take(a, k):
+    """``a[k]`` for an index known to be in range: no wrapping of negative indices (which
+    jnp indexing adds as extra select kernels)."""
+    return jax.lax.dynamic_index_in_dim(a, k, keepdims=False, allow_negative_indices=False) \
+        if jnp.ndim(k) == 0 else a[k]
+
+
 def _interpolate(table, bps, xs, dims: tuple[_Dim, ...]):
     ks, ts = [], []
     for bp, x, d in zip(bps, xs, dims):
         k, t = _dim_index(bp, x, d)
         ks.append(k)
         ts.append(t)
+    if all(jnp.ndim(k) == 0 for k in ks):
+        # one dynamic slice of the 2^d surrounding nodes instead of a gather per corner
+        # (in range by construction: k <= n - 2)
+        sizes = tuple(2 if d.n > 1 else 1 for d in dims)
+        block = jax.lax.dynamic_slice(table, ks, sizes, allow_negative_indices=False)
+        corner_value = lambda corner: block[corner]  # noqa: E731
+    else:  # batched inputs (direct calls with arrays): gather per corner
+        corner_value = lambda corner: table[tuple(k + c for k, c in zip(ks, corner))]  # noqa: E731
     out = 0.0
     corners = [(0, 1) if d.n > 1 else (0,) for d in dims]
     for corner in product(*corners):
         w = 1.0
-        idx = []
-        for c, k, t in zip(corner, ks, ts):
+        for c, t in zip(corner, ts):
             w = w * (t if c else 1.0 - t)
-            idx.append(k + c)
-        out = out + w * table[tuple(idx)]
+        out = out + w * corner_value(corner)
     return out
 
 
@@ -423,6 +447,18 @@ def _findall(e: ET.Element, name: str) -> list[ET.Element]:
 
 def _text(e: ET.Element | None) -> str:
     return "".join(e.itertext()).strip() if e is not None else ""
+
+
+def _even_spacing(bp: np.ndarray) -> tuple[float | None, float | None]:
+    """(first breakpoint, spacing) when the breakpoints are evenly spaced to rounding (each
+    equals x0 + i h to a few ulps of the range), else (None, None)."""
+    n = len(bp)
+    if n < 2:
+        return None, None
+    x0, h = float(bp[0]), float(bp[-1] - bp[0]) / (n - 1)
+    if np.all(np.abs(x0 + h * np.arange(n) - bp) <= 1e-14 * max(abs(float(bp[-1] - bp[0])), 1e-300)):
+        return x0, h
+    return None, None
 
 
 class _Loader:
@@ -637,7 +673,8 @@ class _Loader:
                            f"(supported: {', '.join(sorted(_INTERP))})")
         lo = self.float_attr(e, "min", where) if allow_limits else None
         hi = self.float_attr(e, "max", where) if allow_limits else None
-        return _Dim(vid, bp_key, n, lo, hi, *_EXTRAP[ex], interp)
+        x0, h = _even_spacing(self.arrays[bp_key])
+        return _Dim(vid, bp_key, n, lo, hi, *_EXTRAP[ex], interp, x0, h)
 
     # ------------------------------------------------------------------
     def order_steps(self) -> tuple[_Step, ...]:

@@ -28,7 +28,7 @@ import math
 import equinox as eqx
 import jax.numpy as jnp
 
-from bmfcp.coords import R_wind_from_body
+from bmfcp.coords import R_wind_from_body, matvec3
 from bmfcp.environment.atmosphere import AtmosphereState, StevensLewisAtmosphere  # noqa: F401 (re-export)
 from bmfcp.forces.base import FlightCondition, Force, Wrench
 from bmfcp.params import daveml
@@ -256,7 +256,7 @@ class BodyAxisCoefficientAero(Force):
     def outputs(self, fc, x):
         fc = with_atmosphere(fc, self.atmosphere)
         C = self.coefficients(fc)
-        C_w = R_wind_from_body(fc.alpha, fc.beta) @ jnp.stack([C.CX, C.CY, C.CZ])
+        C_w = matvec3(R_wind_from_body(fc.alpha, fc.beta), jnp.stack([C.CX, C.CY, C.CZ]))  # no dot kernel
         return {"CX": C.CX, "CY": C.CY, "CZ": C.CZ, "CD": -C_w[0], "CL": -C_w[2], "Cm": C.Cm}
 
 

@@ -6,6 +6,7 @@ import math
 
 import equinox as eqx
 import jax.numpy as jnp
+import jax
 import numpy as np
 import pytest
 import xarray as xr
@@ -74,8 +75,10 @@ def test_second_call_with_other_numbers_does_not_recompile(f18, f18_level_trim):
     b = run([0.95 * m0, 1.2 * m0], [[2.0, 1.0, 0.0], [-1.0, 0.0, 0.3]])
     assert trace_count() == n
     assert not np.allclose(a["altitude_m"].values, b["altitude_m"].values)
-    # another batch size is another program (shapes), as expected
-    run([m0], [[0.0, 0.0, 0.0]])
+    # another batch size is another program (shapes), as expected; a batch is padded to a
+    # multiple of the devices it is split over, so take one that pads to another size
+    k = 2 * len(jax.devices()) + 1
+    run([m0] * k, [[0.0, 0.0, 0.0]] * k)
     assert trace_count() == n + 1
 
 

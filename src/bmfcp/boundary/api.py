@@ -4,6 +4,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -45,24 +46,33 @@ def make_schedule(aircraft: Aircraft, base_u, inputs=None) -> ControlSchedule:
     ``inputs`` is None (hold the base), a :class:`ControlSchedule` (used as is), or a dict
     ``control name -> Signal`` whose signal is *added* to that control's base value
     (a float means 'hold this value instead of the base').
+
+    ``base_u`` of shape (N, n_controls) gives N runs' schedules at once, stacked along a
+    leading run axis (what ``simulate_batch`` maps over); the ``inputs`` are then the same for
+    every run.
     """
     if isinstance(inputs, ControlSchedule):
         return inputs
     base_u = np.asarray(base_u, dtype=float)
-    _check_finite_controls(aircraft, base_u)
+    runs = base_u.shape[0] if base_u.ndim == 2 else None
+    for row in (base_u if runs else base_u[None]):
+        _check_finite_controls(aircraft, row)
+    column = (lambda k: base_u[:, k]) if runs else (lambda k: base_u[k])
+    shared = (lambda sig: jax.tree_util.tree_map(lambda x: jnp.broadcast_to(x, (runs,) + jnp.shape(x)), sig)) \
+        if runs else (lambda sig: sig)
     inputs = dict(inputs or {})
     sig = []
     for k, n in enumerate(aircraft.control_names):
         s = inputs.pop(n, None)
         if s is None:
-            sig.append(Hold(base_u[k]))
+            sig.append(Hold(column(k)))
         elif isinstance(s, Signal):
-            sig.append(Sum(Hold(base_u[k]), s))
+            sig.append(Sum(Hold(column(k)), shared(s)))
         else:
             v = float(s)
             if not math.isfinite(v):
                 raise InputError("control value must be finite", field=f"inputs.{n}", value=v)
-            sig.append(Hold(v))
+            sig.append(Hold(np.full(runs, v) if runs else v))
     if inputs:
         raise InputError("unknown control", field="inputs", value=sorted(inputs), allowed=", ".join(aircraft.control_names))
     return ControlSchedule(sig)

@@ -59,9 +59,9 @@ def _source_hash() -> str:
     return _SOURCE_HASH[0]
 
 
-def program_key(name: str, fingerprint: str, args: tuple) -> tuple[str, list, object, object]:
-    """(key, array leaves, their treedef, the static part) of a call ``fun(*args)``."""
-    dynamic, static = eqx.partition(args, eqx.is_array)
+def program_key(name: str, fingerprint: str, args: tuple, kwargs: dict | None = None):
+    """(key, array leaves, their treedef, the static part) of a call ``fun(*args, **kwargs)``."""
+    dynamic, static = eqx.partition((tuple(args), dict(kwargs or {})), eqx.is_array)
     leaves, treedef = jax.tree_util.tree_flatten(dynamic)
     h = hashlib.sha256()
     for part in (_source_hash(), name, fingerprint, str(treedef),
@@ -72,16 +72,17 @@ def program_key(name: str, fingerprint: str, args: tuple) -> tuple[str, list, ob
     return h.hexdigest(), leaves, treedef, static
 
 
-def call(name: str, fun, jitted, args: tuple, fingerprint: str | None):
-    """``fun(*args)``, compiled; ``jitted`` is ``eqx.filter_jit(fun)``, used when there is no
-    cache (no folder, no fingerprint) or the exported program cannot be made or read."""
+def call(name: str, fun, jitted, args: tuple, fingerprint: str | None, kwargs: dict | None = None):
+    """``fun(*args, **kwargs)``, compiled; ``jitted`` is ``eqx.filter_jit(fun)``, used when there
+    is no cache (no folder, no fingerprint) or the exported program cannot be made or read."""
+    kwargs = kwargs or {}
     folder = directory()
     if folder is None or fingerprint is None:
         STATS["fallback"] += 1
-        return jitted(*args)
+        return jitted(*args, **kwargs)
     key = None
     try:
-        key, leaves, treedef, static = program_key(name, fingerprint, args)
+        key, leaves, treedef, static = program_key(name, fingerprint, args, kwargs)
         prog = _PROGRAMS.get(key)
         if prog is not None:
             return prog(*leaves)
@@ -92,7 +93,7 @@ def call(name: str, fun, jitted, args: tuple, fingerprint: str | None):
     except Exception:          # noqa: BLE001 - the cache is an optimisation, never a failure
         _PROGRAMS.pop(key, None)
         STATS["fallback"] += 1
-        return jitted(*args)
+        return jitted(*args, **kwargs)
 
 
 def _load_or_export(path: Path, fun, leaves, treedef, static):
@@ -106,7 +107,8 @@ def _load_or_export(path: Path, fun, leaves, treedef, static):
             pass
 
     def flat(*lv):
-        return fun(*eqx.combine(jax.tree_util.tree_unflatten(treedef, lv), static))
+        a, kw = eqx.combine(jax.tree_util.tree_unflatten(treedef, lv), static)
+        return fun(*a, **kw)
 
     exported = export.export(jax.jit(flat))(*leaves)
     STATS["exported"] += 1

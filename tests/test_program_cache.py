@@ -17,6 +17,7 @@ from bmfcp.motion import program_cache, trim as trim_mod
 def cache_dir(tmp_path, monkeypatch):
     monkeypatch.setattr(program_cache, "directory", lambda: tmp_path)
     monkeypatch.setattr(program_cache, "_PROGRAMS", {})
+    monkeypatch.setattr(program_cache, "_FAST", {})
     return tmp_path
 
 
@@ -37,7 +38,7 @@ def test_program_from_disk_gives_the_compiled_call_numbers(f18, cache_dir, monke
     np.testing.assert_allclose(tp.controls, ref.controls, rtol=1e-12, atol=1e-14)
 
     # as a fresh process: nothing in memory, the Python code must not run again
-    monkeypatch.setattr(program_cache, "_PROGRAMS", {})
+    program_cache.forget()
     monkeypatch.setattr(trim_mod, "_solve_program", _never_traced)
     monkeypatch.setattr(trim_mod, "_solve", _never_traced)
     again = bmfcp.trim(f18, speed=85.0, gamma=-0.03, altitude=300.0)
@@ -77,7 +78,7 @@ def test_damaged_file_and_aircraft_built_in_code_fall_back(f18, cache_dir):
     bmfcp.trim(f18, speed=82.0, gamma=0.0, altitude=100.0)
     (path,) = cache_dir.glob("trim-*.jaxexport")
     path.write_bytes(b"not a program")
-    program_cache._PROGRAMS.clear()
+    program_cache.forget()
     s0 = dict(program_cache.STATS)
     tp = bmfcp.trim(f18, speed=82.0, gamma=0.0, altitude=100.0)
     assert tp.converged and program_cache.STATS["exported"] == s0["exported"] + 1

@@ -32,11 +32,18 @@ import equinox as eqx
 import jax
 
 _PROGRAMS: dict = {}        # key -> jitted call of the exported program, for this process
+_FAST: dict = {}            # (name, fingerprint, treedef, static leaves, avals) -> the same
 _SOURCE_HASH: list = []     # computed once per process
 _ADDRESS = re.compile(r" at 0x[0-9a-fA-F]+")
 #: how programs were obtained in this process: exported afresh, loaded from disk, or the
 #: ordinary compiled call used instead (no cache, no fingerprint, or a failure on the way)
 STATS = {"exported": 0, "loaded": 0, "fallback": 0}
+
+
+def forget():
+    """Drop the programs held in memory (the next call loads them as a fresh process would)."""
+    _PROGRAMS.clear()
+    _FAST.clear()
 
 
 def directory() -> Path | None:
@@ -82,13 +89,28 @@ def call(name: str, fun, jitted, args: tuple, fingerprint: str | None, kwargs: d
         return jitted(*args, **kwargs)
     key = None
     try:
+        # in-process memo first (the SHA-256 over the structure's text costs milliseconds)
+        dynamic, static = eqx.partition((tuple(args), dict(kwargs)), eqx.is_array)
+        leaves, treedef = jax.tree_util.tree_flatten(dynamic)
+        try:
+            fast = (name, fingerprint, treedef, tuple(jax.tree_util.tree_leaves(static)),
+                    tuple((x.shape, x.dtype) for x in leaves))
+            prog = _FAST.get(fast)
+        except TypeError:              # an unhashable static value: only the full key
+            fast, prog = None, None
+        if prog is not None:
+            return prog(*leaves)
         key, leaves, treedef, static = program_key(name, fingerprint, args, kwargs)
         prog = _PROGRAMS.get(key)
         if prog is not None:
+            if fast is not None:
+                _FAST[fast] = prog
             return prog(*leaves)
         prog = _load_or_export(folder / f"{name}-{key[:40]}.jaxexport", fun, leaves, treedef, static)
         out = prog(*leaves)
         _PROGRAMS[key] = prog
+        if fast is not None:
+            _FAST[fast] = prog
         return out
     except Exception:          # noqa: BLE001 - the cache is an optimisation, never a failure
         _PROGRAMS.pop(key, None)

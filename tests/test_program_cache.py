@@ -87,3 +87,20 @@ def test_damaged_file_and_aircraft_built_in_code_fall_back(f18, cache_dir):
     in_code = dataclasses.replace(f18, fingerprint=None)
     bmfcp.trim(in_code, speed=82.0, gamma=0.0, altitude=100.0)
     assert program_cache.STATS["fallback"] == s0["fallback"] + 1
+
+
+def test_simulation_from_disk_gives_the_compiled_call_numbers(f18, f18_level_trim, cache_dir, monkeypatch):
+    from bmfcp.motion import integrate
+    run = lambda ac: bmfcp.simulate(ac, f18_level_trim, duration=2.0, dt=0.01, output_dt=0.1,
+                                    inputs={"aileron": bmfcp.motion.inputs.Step(0.5, 0.02)})
+    s0 = dict(program_cache.STATS)
+    first = run(f18)
+    assert program_cache.STATS["exported"] == s0["exported"] + 1
+    ref = run(dataclasses.replace(f18, fingerprint=None))
+    for ch in ("altitude_m", "phi_rad", "p_radps", "alpha_rad"):
+        np.testing.assert_allclose(first[ch], ref[ch], rtol=1e-12, atol=1e-13)
+    program_cache.forget()
+    monkeypatch.setattr(integrate, "_run_fixed_step", _never_traced)
+    again = run(f18)
+    assert program_cache.STATS["loaded"] == s0["loaded"] + 1
+    np.testing.assert_array_equal(again["phi_rad"], first["phi_rad"])

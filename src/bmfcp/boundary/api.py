@@ -12,7 +12,7 @@ from bmfcp.environment import ATMOSPHERE_MODELS, CalmWater, ConstantWind, Enviro
 from bmfcp.forces.registry import build_resultant
 from bmfcp.motion.aircraft import Aircraft
 from bmfcp.motion.inputs import ControlSchedule, Controller, Hold, Signal, Sum
-from bmfcp.motion.integrate import output_grid, Event, run_fixed_step
+from bmfcp.motion.integrate import output_grid, Event, run_fixed_step_cached
 from bmfcp.motion.trim import TrimError, TrimPoint
 from bmfcp.motion.trim import trim as _trim
 from bmfcp.motion.trim import trim_at_rest
@@ -110,8 +110,8 @@ def simulate(aircraft: Aircraft, initial, duration, dt=0.01, inputs=None, wind=N
         if w.shape != (3,) or not np.all(np.isfinite(w)):
             raise InputError("wind must be three finite numbers (north, east, down) m/s", field="wind", value=w.tolist())
         wind = ConstantWind(w)
-    ys, c_end, stop, t_stop = run_fixed_step(aircraft, jnp.asarray(c0), schedule, wind, controller, t0=t0, dt=dt,
-                                             n_outputs=n_out, steps_per_output=spo, events=tuple(events))
+    ys, c_end, stop, t_stop = run_fixed_step_cached(aircraft, jnp.asarray(c0), schedule, wind, controller, t0=t0, dt=dt,
+                                                    n_outputs=n_out, steps_per_output=spo, events=tuple(events))
     return SimulationResult.from_run(aircraft, ys, np.asarray(c_end), int(stop), float(t_stop), events)
 
 

@@ -13,6 +13,7 @@ import jax.numpy as jnp
 
 from bmfcp.coords import quat_normalize
 from bmfcp.environment import ConstantWind
+from bmfcp.motion import program_cache
 from bmfcp.motion.aircraft import Aircraft
 from bmfcp.motion.equations import derivatives, outputs, update_disc_states
 from bmfcp.motion.inputs import ControlSchedule, Controller
@@ -72,8 +73,7 @@ def _y(aircraft, t, c, u, wind):
     return outputs(aircraft, fc, c, u)
 
 
-@eqx.filter_jit
-def run_fixed_step(aircraft: Aircraft, c0, schedule: ControlSchedule, wind=None,
+def _run_fixed_step(aircraft: Aircraft, c0, schedule: ControlSchedule, wind=None,
                    controller: Controller | None = None, *, t0=0.0, dt, n_outputs: int,
                    steps_per_output: int, events: tuple = (), max_abs_state=1e7):
     """Integrate from ``c0`` at ``t0``; return a dict of output arrays (length n_outputs + 1,
@@ -133,3 +133,14 @@ def run_fixed_step(aircraft: Aircraft, c0, schedule: ControlSchedule, wind=None,
     final, ys = jax.lax.scan(one_sample, init, None, length=n_outputs)
     ys = jax.tree_util.tree_map(lambda a, b: jnp.concatenate([jnp.asarray(a)[None], b]), y0, ys)
     return ys, final[1], final[4], final[5]
+
+
+run_fixed_step = eqx.filter_jit(_run_fixed_step)   # the compiled run (documented above)
+
+
+def run_fixed_step_cached(aircraft: Aircraft, c0, schedule: ControlSchedule, wind=None,
+                          controller: Controller | None = None, **kwargs):
+    """:func:`run_fixed_step` through :mod:`bmfcp.motion.program_cache`: a fresh process loads
+    the exported program of an aircraft read from files instead of tracing it again."""
+    return program_cache.call("simulate", _run_fixed_step, run_fixed_step,
+                              (aircraft, c0, schedule, wind, controller), aircraft.fingerprint, kwargs)

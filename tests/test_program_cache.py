@@ -38,6 +38,23 @@ def _never_traced(*a, **k):
     raise AssertionError("traced: the program should have come from the file")
 
 
+def _same_program(blob_a: bytes, blob_b: bytes) -> bool:
+    """Two serialised exports hold the same program: equal modules once printed without their
+    source locations, equal argument and result types and shardings, the same platforms."""
+    from jax import export
+    from jax._src.interpreters import mlir
+    from jax._src.lib.mlir import ir
+
+    def parts(blob):
+        e = export.deserialize(bytearray(blob))
+        with mlir.make_ir_context():
+            text = ir.Module.parse(e.mlir_module()).operation.get_asm(enable_debug_info=False)
+        return (text, e.in_avals, e.out_avals, str(e.in_shardings_hlo), str(e.out_shardings_hlo), e.platforms,
+                e.nr_devices)
+
+    return parts(blob_a) == parts(blob_b)
+
+
 def _uncached(monkeypatch):
     """The ordinary compiled call: no cache folder at all."""
     monkeypatch.setattr(program_cache, "directory", lambda: None)
@@ -251,12 +268,11 @@ def test_a_preloaded_run_is_the_run_it_stands_for(f18, f18_level_trim, cache_dir
     that a later ``simulate`` with the same arguments takes, and only that one: the call computes
     its key again. Tried: a preload made with other signal values of the same structure (the
     values are the program's arguments: the same program, which then computes the real run to the
-    bit), a preload of another program (another duration: another key, so the run loads its own),
-    and a preload with nothing on disk (nothing to do)."""
+    bit), and a preload of another program (another duration: another key, so the run loads its
+    own)."""
     from bmfcp.boundary import api
     kw = dict(duration=2.0, dt=0.01, output_dt=0.1)
     run = lambda **more: bmfcp.simulate(f18, f18_level_trim, inputs={"aileron": Step(0.5, 0.02)}, **kw, **more)
-    assert api.preload_simulate(f18, inputs={"aileron": Step(0.5, 0.02)}, **kw) is None      # nothing kept yet
     first = run()
     bmfcp.simulate(f18, f18_level_trim, duration=3.0, dt=0.01, output_dt=0.1, inputs={"aileron": Step(0.5, 0.02)})
     program_cache.forget()
@@ -283,6 +299,44 @@ def test_a_preloaded_run_is_the_run_it_stands_for(f18, f18_level_trim, cache_dir
         np.testing.assert_array_equal(again[ch], ref[ch], err_msg=ch)
         np.testing.assert_array_equal(other[ch], ref[ch], err_msg=ch)
         np.testing.assert_array_equal(first[ch], ref[ch], err_msg=ch)
+
+
+def test_a_first_run_preload_compiles_the_program_the_run_would(f18, f18_level_trim, cache_dir, monkeypatch):
+    """With nothing on disk, ``api.preload_simulate`` exports, writes and compiles the run in its
+    thread (on a first run, beside the trim's own compilation). Tried: the run then takes that
+    program without tracing anything; the program the preload wrote is the one the run writes when
+    nothing was preloaded (the export from placeholder shapes is the export from the real arrays:
+    the same module, operation for operation, and the same argument and result types and
+    shardings; only the source locations kept for debugging differ, as they do between any two
+    callers); both give, to the bit, what the ordinary compiled call gives. Without the
+    function to export, a preload with nothing on disk does nothing."""
+    from bmfcp.boundary import api
+    kw = dict(duration=2.0, dt=0.01, output_dt=0.1)
+    run = lambda: bmfcp.simulate(f18, f18_level_trim, inputs={"aileron": Step(0.5, 0.02)}, **kw)
+    args, kwargs = api._run_arguments(f18, np.zeros(f18.n_states), np.zeros(f18.n_controls), 2.0, 0.01,
+                                      {"aileron": Step(0.5, 0.02)}, None, None, 0.1, (), 0.0)
+    assert program_cache.preload("simulate", args, kwargs) is None                 # no function, no file
+    s0 = dict(program_cache.STATS)
+    thread = api.preload_simulate(f18, inputs={"aileron": Step(-0.3, 0.07)}, **kw)   # other values
+    assert thread is not None
+    thread.join()
+    assert program_cache.STATS["exported"] == s0["exported"] + 1
+    (path,) = cache_dir.glob("simulate-*.jaxexport")
+    preloaded = path.read_bytes()
+    with monkeypatch.context() as m:
+        m.setattr(integrate, "_run_fixed_step", _never_traced)
+        m.setattr(program_cache, "_load_or_export", _never_traced)       # only the preloaded program
+        first = run()
+    path.unlink()
+    program_cache.forget()
+    again = run()                                                         # exports it itself
+    assert program_cache.STATS["exported"] == s0["exported"] + 2
+    assert _same_program(path.read_bytes(), preloaded)
+    _uncached(monkeypatch)
+    ref = run()
+    for ch in ref.channels:
+        np.testing.assert_array_equal(first[ch], ref[ch], err_msg=ch)
+        np.testing.assert_array_equal(again[ch], ref[ch], err_msg=ch)
 
 
 def test_damaged_file_is_written_again(f18, cache_dir):

@@ -388,20 +388,21 @@ def _run_arguments(aircraft, c0, base_u, duration, dt, inputs, wind, controller,
 
 def preload_simulate(aircraft: Aircraft, duration, dt=0.01, inputs=None, wind=None, controller=None,
                      output_dt=None, events=(), t0=0.0):
-    """Start loading, in a thread, the kept compiled run that :func:`simulate` with these arguments
-    and *any* initial state and base controls will use (``motion.program_cache.preload``), so that
-    it loads while the trim that gives the initial state runs. Returns the thread (join it before
-    the process ends), or None if there is nothing kept to load or an argument would be refused
-    (:func:`simulate` then says so). Only a speed-up: :func:`simulate` computes its program's key
-    again and takes this program only for the same key."""
-    from bmfcp.motion import program_cache
+    """Start getting ready, in a thread, the compiled run that :func:`simulate` with these
+    arguments and *any* initial state and base controls will use (``motion.program_cache.preload``):
+    loaded if it is kept on disk, else exported and compiled, so that this happens while the trim
+    that gives the initial state runs. Returns the thread (join it before the process ends), or
+    None if there is nothing to do or an argument would be refused (:func:`simulate` then says
+    so). Only a speed-up: :func:`simulate` computes its program's key again and takes this
+    program only for the same key."""
+    from bmfcp.motion.integrate import preload_fixed_step
     try:
         duration, dt, output_dt, t0 = check_timing(duration, dt, output_dt, t0)
         c0 = np.zeros(aircraft.n_states)                # placeholders: only shapes enter the key
         u0 = np.zeros(aircraft.n_controls)
         args, kwargs = _run_arguments(aircraft, c0, u0, duration, dt, inputs, wind, controller, output_dt,
                                       tuple(events), t0)
-        return program_cache.preload("simulate", args, kwargs)
+        return preload_fixed_step(*args, **kwargs)
     except Exception:          # noqa: BLE001 - simulate() reports bad input; a preload never fails
         return None
 

@@ -173,9 +173,10 @@ def check_summary_kind(sc, output_names=None):
 
 
 def preload_programs(sc, aircraft, sig, wind, evs) -> list:
-    """Start loading (a thread) the kept compiled run of a nonlinear scenario without a law: its
+    """Start getting ready (a thread) the compiled run of a nonlinear scenario without a law: its
     key does not depend on the trim's numbers, so it loads while the trim runs (the seaplane's
-    takes 2 s to load; ``motion.program_cache.preload``). Returns the threads to join."""
+    takes 2 s to load), or on a first run is compiled beside the trim's own compilation (some
+    20 s each for the seaplane; ``motion.program_cache.preload``). Returns the threads to join."""
     if sc.model == "linear" or sc.controller is not None:
         return []
     thread = api.preload_simulate(aircraft, duration=sc.duration, dt=sc.dt, inputs=sig, wind=wind,

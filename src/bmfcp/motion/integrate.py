@@ -104,3 +104,14 @@ def run_fixed_step_cached(aircraft: Aircraft, c0, schedule: ControlSchedule, win
     the exported program of an aircraft read from files instead of tracing it again."""
     return program_cache.call("simulate", _run_fixed_step, run_fixed_step,
                               (aircraft, c0, schedule, wind, controller), kwargs)
+
+
+def preload_fixed_step(aircraft: Aircraft, c0, schedule: ControlSchedule, wind=None,
+                       controller: Controller | None = None, **kwargs):
+    """Start getting ready, in a thread, the program that :func:`run_fixed_step_cached` with
+    these arguments will take (``program_cache.preload``: loaded from disk, or exported and
+    compiled on a first run); ``c0`` and array values may be placeholders of the right shape.
+    Returns the thread, or None when there is nothing to do."""
+    return program_cache.preload("simulate", (aircraft, c0, schedule, wind, controller), kwargs,
+                                 fun=_run_fixed_step)
+

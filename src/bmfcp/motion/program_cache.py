@@ -345,39 +345,47 @@ def call(name: str, fun, jitted, args: tuple, kwargs: dict | None = None):
         return jitted(*args, **kwargs)
 
 
-def preload(name: str, args: tuple, kwargs: dict | None = None):
-    """Start loading, in a thread, the kept program that ``call(name, ..., args, kwargs)`` would
-    load from disk, so that loading it (seconds for a large program: the seaplane's run) overlaps
-    with other work (its trim). ``args`` may hold placeholder arrays: only their shapes, dtypes
-    and weak types and the static values enter the key (the value-identity rule), so a later
-    :func:`call` with the real arrays finds the same key and takes the loaded program, and with
-    another key simply does not. Only a program already on disk is loaded (nothing is exported
-    in the background). The program is the one :func:`call` itself loads: the exported file
-    compiled through JAX's compilation cache, for these argument shapes. Returns the thread (join
-    it before the process ends) or None when there is nothing to load."""
+def preload(name: str, args: tuple, kwargs: dict | None = None, fun=None):
+    """Start getting ready, in a thread, the program that ``call(name, fun, ..., args, kwargs)``
+    would take, so that loading it (seconds for a large program: the seaplane's run), or on a
+    first run compiling it (tens of seconds), overlaps with other work (its trim). ``args`` may
+    hold placeholder arrays: only their shapes, dtypes and weak types and the static values
+    enter the key (the value-identity rule), so a later :func:`call` with the real arrays finds
+    the same key and takes this program, and with another key simply does not. With the
+    program on disk, it is loaded; without it and with ``fun`` (the function :func:`call` would
+    export), it is exported, written to disk and compiled here exactly as :func:`call` would do
+    it (the same export of the same traced function, for these argument shapes); without it and
+    without ``fun``, nothing is done. Returns the thread (join it before the process ends) or
+    None when there is nothing to do."""
     folder = directory()
     if folder is None:
         return None
+    kwargs = kwargs or {}
     try:
-        key = program_key(name, args, kwargs or {})
+        key = program_key(name, args, kwargs)
     except Exception:          # noqa: BLE001 - no value identity, or anything else: nothing to preload
         return None
     path = folder / f"{name}-{key[:40]}.jaxexport"
-    if key in _PROGRAMS or key in _PENDING or not path.exists():
+    on_disk = path.exists()
+    if key in _PROGRAMS or key in _PENDING or not (on_disk or fun is not None):
         return None
-    dynamic, _ = eqx.partition((tuple(args), dict(kwargs or {})), eqx.is_array)
+    dynamic, static = eqx.partition((tuple(args), dict(kwargs)), eqx.is_array)
+    leaves, treedef = jax.tree_util.tree_flatten(dynamic)
     specs = [jax.ShapeDtypeStruct(x.shape, x.dtype, weak_type=bool(getattr(x, "weak_type", False)))
-             for x in jax.tree_util.tree_leaves(dynamic)]
+             for x in leaves]
 
     def load():
         from jax import export
         try:
-            exported = export.deserialize(bytearray(path.read_bytes()))
-            prog = jax.jit(exported.call)
-            prog.lower(*specs).compile()       # the executable, from JAX's cache, into jit's own
+            if on_disk:
+                exported = export.deserialize(bytearray(path.read_bytes()))
+                prog = jax.jit(exported.call)
+                _count("loaded")
+            else:
+                prog = _load_or_export(path, fun, specs, treedef, static)
+            prog.lower(*specs).compile()       # the executable (from JAX's cache) into jit's own
             _PROGRAMS.setdefault(key, prog)
-            _count("loaded")
-        except Exception:      # noqa: BLE001 - then call() loads it the ordinary way
+        except Exception:      # noqa: BLE001 - then call() gets it the ordinary way
             pass
 
     thread = threading.Thread(target=load, name=f"bmfcp-preload-{name}", daemon=True)

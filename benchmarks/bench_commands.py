@@ -2,16 +2,20 @@
 filled by a first run) and cold (an empty cache: ``BMFCP_JAX_CACHE`` a new folder), with
 minimum/median/maximum over repeats; and JSBSim's whole process for a flight of the same
 length written to CSV (a 90 s F-16 flight at 120 Hz from Python: load, trim, run, write), the
-peer of issue 16's targets.
+peer of issue 16's targets. Then the same warm commands through a running ``bmfcp serve``
+(docs/server.md: each command a process forked from one that has imported bmfcp and JAX),
+timed the same way, from the caller's start to its exit.
 
-    python benchmarks/bench_commands.py [--repeats R] [--cold-repeats C] [--only help,trim,...]
+    python benchmarks/bench_commands.py [--repeats R] [--cold-repeats C] [--only help,trim,...] [--no-served]
 """
 from __future__ import annotations
 
 import argparse
 import os
+import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 from common import ALT_M, JSBSIM_F16_TRIMMED, VT_MPS, fmt_stats, machine, result_line, run_process, stats
@@ -42,6 +46,20 @@ JSBSIM_90S = (JSBSIM_F16_TRIMMED +
               "with open({out!r}, 'w', newline='') as fh:\n"
               "    csv.writer(fh).writerows(rows)\n")
 run = run_process
+SERVED = ("trim_f16", "run_carrier_landing", "run_carrier_landing_nonlinear", "run_seaplane_landing")
+
+
+def start_server(env, log: Path):
+    """A ``bmfcp serve`` on its own socket (in ``env['BMFCP_SERVER']``); waits until it listens."""
+    proc = subprocess.Popen(BMFCP + ["serve", "--idle-minutes", "30"], env=env, stdout=open(log, "w"),
+                            stderr=subprocess.STDOUT)
+    deadline = time.monotonic() + 120
+    while "ready on" not in log.read_text():
+        if proc.poll() is not None or time.monotonic() > deadline:
+            proc.kill()
+            raise RuntimeError(f"bmfcp serve did not start: {log.read_text()}")
+        time.sleep(0.05)
+    return proc
 
 
 def main(argv=None):
@@ -49,9 +67,10 @@ def main(argv=None):
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--cold-repeats", type=int, default=1)
     ap.add_argument("--only", default=",".join(COMMANDS))
+    ap.add_argument("--no-served", action="store_true", help="skip the runs through `bmfcp serve`")
     args = ap.parse_args(argv)
     names = [n for n in args.only.split(",") if n]
-    base = dict(os.environ)
+    base = dict(os.environ, BMFCP_SERVER="off")       # (a server the user runs is not used here)
     warm_cache = tempfile.mkdtemp(prefix="bmfcp-bench-warm-")
     res = {"machine": machine(), "commands": {}}
     print(f"whole commands, process start to exit ({args.repeats} warm, {args.cold_repeats} cold)")
@@ -65,6 +84,24 @@ def main(argv=None):
         res["commands"][n] = {"cold": stats(cold), "warm": stats(warm), "target_warm_s": TARGETS.get(n)}
         print(fmt_stats(f"{n} warm", stats(warm)))
         print(fmt_stats(f"{n} cold", stats(cold)))
+    served = [n for n in names if n in SERVED] if not args.no_served else []
+    if served:
+        env = dict(base, BMFCP_JAX_CACHE=warm_cache, BMFCP_SERVER=str(Path(tempfile.mkdtemp(prefix="bs", dir="/tmp"))
+                                                                    / "s.sock"))
+        proc = start_server(env, OUT / "server.log")
+        try:
+            for n in served:
+                cmd = BMFCP + COMMANDS[n]
+                run(cmd, env)
+                warm = [run(cmd, env) for _ in range(args.repeats)]
+                res["commands"][n]["served"] = stats(warm)
+                print(fmt_stats(f"{n} through bmfcp serve", stats(warm)))
+        finally:
+            proc.terminate()
+            proc.wait(timeout=60)
+        n_served = sum(line.startswith("served pid") for line in (OUT / "server.log").read_text().splitlines())
+        if n_served != len(served) * (args.repeats + 1):
+            raise RuntimeError(f"bmfcp serve served {n_served} of {len(served) * (args.repeats + 1)} commands")
     try:
         import jsbsim  # noqa: F401
         j = [run([PY, "-c", JSBSIM_90S.format(out=str(OUT / "jsbsim.csv"))], base) for _ in range(args.repeats)]
@@ -75,6 +112,10 @@ def main(argv=None):
                 r = res["commands"][n]["warm"]["median_s"] / res["jsbsim_f16_90s_csv"]["median_s"]
                 res["commands"][n]["over_jsbsim_90s"] = r
                 print(f"  {n}: warm median / JSBSim median = {r:.1f} (ambition: within 3x)")
+                if "served" in res["commands"][n]:
+                    r = res["commands"][n]["served"]["median_s"] / res["jsbsim_f16_90s_csv"]["median_s"]
+                    res["commands"][n]["served_over_jsbsim_90s"] = r
+                    print(f"  {n}: through bmfcp serve, median / JSBSim median = {r:.1f}")
     except ImportError:
         print("JSBSim not installed: pip install jsbsim (the peer's whole-process time)")
     result_line("commands", res)

@@ -25,7 +25,13 @@ _LAZY_COMMANDS = (
      "bmfcp.boundary.turbulence_cli", "configure_parser"),
     ("export-fmu", "export an aircraft as an FMU (FMI 3.0 ME+CS, or 2.0 CS)", "bmfcp.boundary.fmu.export",
      "add_export_fmu_arguments"),
+    ("serve", "keep bmfcp and JAX imported in a resident process that later commands fork from (docs/server.md)",
+     "bmfcp.boundary.server", "configure_parser"),
 )
+
+
+#: the subcommands that a running ``bmfcp serve`` runs (bmfcp.boundary.server.SERVED)
+_SERVED = ("trim", "run", "linearize", "verify", "batch", "takeoff-study", "sensitivity", "turbulence", "export-fmu")
 
 
 def _command(argv) -> str | None:
@@ -230,7 +236,18 @@ def _nesc_csv_target(args):
 
 
 def main(argv=None) -> int:
-    args = _parser(_command(argv)).parse_args(argv)
+    words = sys.argv[1:] if argv is None else list(argv)
+    command = _command(words)
+    if command in _SERVED:
+        from bmfcp.boundary.server import forward
+        code = forward(words)          # a running `bmfcp serve`: a forked process runs it (docs/server.md)
+        if code is not None:
+            return code
+    args = _parser(command).parse_args(argv)
+    if args.cmd == "serve":
+        from bmfcp.boundary.exit_codes import run_reporting_errors
+        from bmfcp.boundary.server import main_serve
+        return run_reporting_errors(main_serve, args)
     if args.cmd not in ("aircraft", "scenarios"):      # (listing computes nothing: no JAX)
         from bmfcp.boundary.config import configure
         configure()        # XLA options, CPU devices, compilation cache (bmfcp/boundary/config.py)

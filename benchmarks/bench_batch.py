@@ -5,7 +5,9 @@ mass (normal, 2 %), CM position (uniform 20-30 % MAC) and north wind (normal, 2 
 601 output samples per run (10 Hz, all channels) returned as an xarray Dataset.
 JSBSim: its f16 after its trim with a dispersed north wind (mass and CM dispersions do not
 change the cost of a JSBSim step, so they are left out), M runs one after the other (M < N; the figure is scaled as aircraft-steps per second, which
-is what a loop of N runs would give: the runs are independent and of equal length).
+is what a loop of N runs would give: the runs are independent and of equal length); and, the
+fair peer of a batch that uses every core (issue 16), the same runs in one JSBSim process per
+core at once: the machine's rate, K x M runs over the slowest process's wall time.
 
     python benchmarks/bench_batch.py [--runs N] [--jsbsim-runs M] [--repeats R] [--chunk K]
 """
@@ -16,7 +18,8 @@ import time
 
 import numpy as np
 
-from common import DT, DURATION, N_STEPS, bmfcp_f16, fmt_stats, jsbsim_f16, jsbsim_fly, machine, result_line, set_ic, stats
+from common import (DT, DURATION, N_STEPS, bmfcp_f16, fmt_stats, jsbsim_f16, jsbsim_fly, jsbsim_rate, machine,
+                    result_line, set_ic, stats)
 
 
 def main(argv=None):
@@ -69,6 +72,11 @@ def main(argv=None):
     sj = stats(js)
     js_rate = N_STEPS / sj["median_s"]
     ratio = bm_rate / js_rate
+    import os
+    cores = max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1)
+    machine_rates = [jsbsim_rate(cores, max(1, args.jsbsim_runs // 2)) * N_STEPS for _ in range(args.repeats)]
+    js_machine = float(np.median(machine_rates))
+    ratio_machine = bm_rate / js_machine
     print(f"many aircraft: {N} dispersed F-16 runs, {DURATION:g} s at {1 / DT:g} Hz ({steps:.3g} aircraft-steps)")
     print(f"  bmfcp first call (compilation + run) {first:.2f} s; {n_ok}/{N} runs reached the end; "
           f"kept output {mem_mb:.0f} MB")
@@ -76,9 +84,14 @@ def main(argv=None):
     print(fmt_stats(f"JSBSim one run ({args.jsbsim_runs} runs timed)", sj))
     print(f"  aircraft-steps/s: bmfcp {bm_rate:.3g}, JSBSim {js_rate:.3g} "
           f"(JSBSim for {N} runs: {N * sj['median_s']:.1f} s, scaled from {args.jsbsim_runs})")
-    print(f"  ratio bmfcp / JSBSim aircraft-steps per second: {ratio:.2f}")
+    print(f"  ratio bmfcp / JSBSim aircraft-steps per second: {ratio:.2f} (one JSBSim process)")
+    print(f"  JSBSim with {cores} processes at once: {js_machine:.3g} aircraft-steps/s (median of "
+          f"{len(machine_rates)}: {', '.join(f'{r:.3g}' for r in machine_rates)}); "
+          f"ratio per machine {ratio_machine:.2f} (issue 16: >= 20, ambition 30)")
     result_line("batch", {"runs": N, "bmfcp": sb, "jsbsim_per_run": sj, "bmfcp_steps_per_s": bm_rate,
                           "jsbsim_steps_per_s": js_rate, "ratio": ratio, "first_call_s": first,
+                          "jsbsim_machine_steps_per_s": js_machine, "jsbsim_processes": cores,
+                          "ratio_per_machine": ratio_machine,
                           "jsbsim_runs_timed": args.jsbsim_runs, "patches": patches, "machine": machine()})
 
 

@@ -26,7 +26,6 @@ from __future__ import annotations
 import argparse
 import io
 import json
-import multiprocessing as mp
 import shutil
 import tempfile
 import time
@@ -34,30 +33,9 @@ from pathlib import Path
 
 import numpy as np
 
-from common import DT, DURATION, HERE, N_STEPS, fmt_stats, machine, result_line, stats
+from common import DT, DURATION, HERE, N_STEPS, fmt_stats, jsbsim_rate, machine, result_line, stats
 
 DISPERSE = ["mass_kg=normal(9298.6,186)", "xcg_mac=uniform(0.2,0.3)", "wind_north_mps=normal(0,2)"]
-
-
-def _jsbsim_worker(m: int, seed: int):
-    import sys
-    sys.path.insert(0, str(HERE))
-    from common import jsbsim_f16, jsbsim_fly, set_ic
-    rng = np.random.default_rng(seed)
-    fdm = jsbsim_f16()
-    t0 = time.perf_counter()
-    for _ in range(m):
-        set_ic(fdm)
-        fdm["simulation/do_simple_trim"] = 1
-        fdm["atmosphere/wind-north-fps"] = float(rng.normal(0.0, 2.0)) / 0.3048
-        jsbsim_fly(fdm)
-    return time.perf_counter() - t0
-
-
-def jsbsim_rate(k: int, m: int) -> float:
-    with mp.get_context("spawn").Pool(k) as pool:
-        walls = pool.starmap(_jsbsim_worker, [(m, j) for j in range(k)])
-    return k * m / max(walls)
 
 
 def _warm(payload, key, chunk):

@@ -167,3 +167,29 @@ def jsbsim_fly(fdm, n_steps=N_STEPS):
     run = fdm.run
     for _ in range(n_steps):
         run()
+
+
+def _jsbsim_worker(m: int, seed: int):
+    import sys
+    sys.path.insert(0, str(HERE))
+    import numpy as np
+    from common import jsbsim_f16, jsbsim_fly, set_ic
+    rng = np.random.default_rng(seed)
+    fdm = jsbsim_f16()
+    t0 = time.perf_counter()
+    for _ in range(m):
+        set_ic(fdm)
+        fdm["simulation/do_simple_trim"] = 1
+        fdm["atmosphere/wind-north-fps"] = float(rng.normal(0.0, 2.0)) / 0.3048
+        jsbsim_fly(fdm)
+    return time.perf_counter() - t0
+
+
+def jsbsim_rate(k: int, m: int) -> float:
+    """JSBSim's runs per second on this machine with ``k`` processes at once (one per core, as a
+    JSBSim campaign runs), each flying ``m`` dispersed 60 s F-16 runs: k x m / the slowest
+    process's wall time."""
+    import multiprocessing as mp
+    with mp.get_context("spawn").Pool(k) as pool:
+        walls = pool.starmap(_jsbsim_worker, [(m, j) for j in range(k)])
+    return k * m / max(walls)

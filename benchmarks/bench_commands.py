@@ -12,10 +12,8 @@ from __future__ import annotations
 
 import argparse
 import os
-import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 from common import ALT_M, JSBSIM_F16_TRIMMED, VT_MPS, fmt_stats, machine, result_line, run_process, stats
@@ -49,19 +47,6 @@ run = run_process
 SERVED = ("trim_f16", "run_carrier_landing", "run_carrier_landing_nonlinear", "run_seaplane_landing")
 
 
-def start_server(env, log: Path):
-    """A ``bmfcp serve`` on its own socket (in ``env['BMFCP_SERVER']``); waits until it listens."""
-    proc = subprocess.Popen(BMFCP + ["serve", "--idle-minutes", "30"], env=env, stdout=open(log, "w"),
-                            stderr=subprocess.STDOUT)
-    deadline = time.monotonic() + 120
-    while "ready on" not in log.read_text():
-        if proc.poll() is not None or time.monotonic() > deadline:
-            proc.kill()
-            raise RuntimeError(f"bmfcp serve did not start: {log.read_text()}")
-        time.sleep(0.05)
-    return proc
-
-
 def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeats", type=int, default=5)
@@ -88,7 +73,8 @@ def main(argv=None):
     if served:
         env = dict(base, BMFCP_JAX_CACHE=warm_cache, BMFCP_SERVER=str(Path(tempfile.mkdtemp(prefix="bs", dir="/tmp"))
                                                                     / "s.sock"))
-        proc = start_server(env, OUT / "server.log")
+        from bmfcp.boundary.server import spawn
+        proc = spawn(env["BMFCP_SERVER"], OUT / "server.log", env=env)
         try:
             for n in served:
                 cmd = BMFCP + COMMANDS[n]

@@ -32,16 +32,7 @@ def _bmfcp(args, env, timeout=300):
 
 
 def _start(sock, log, idle_minutes=10.0):
-    proc = subprocess.Popen([sys.executable, "-m", "bmfcp.boundary.cli", "serve", "--socket", str(sock),
-                             "--idle-minutes", str(idle_minutes)], cwd=ROOT, env=_env(sock),
-                            stdout=open(log, "w"), stderr=subprocess.STDOUT)
-    deadline = time.monotonic() + 120
-    while "ready on" not in log.read_text():
-        if proc.poll() is not None or time.monotonic() > deadline:
-            proc.kill()
-            raise AssertionError(f"the server did not start: {log.read_text()}")
-        time.sleep(0.05)
-    return proc
+    return server.spawn(sock, log, idle_minutes=idle_minutes, env=_env(sock), cwd=ROOT)
 
 
 def _served(log) -> list:

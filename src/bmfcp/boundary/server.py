@@ -450,6 +450,29 @@ def request_stop(path: Path) -> bool:
         s.close()
 
 
+def spawn(path, log, *, idle_minutes: float = 30.0, env=None, cwd=None, timeout_s: float = 120.0):
+    """Start ``bmfcp serve`` on socket ``path`` as a background process (its messages into the
+    file ``log``) and return it (a ``subprocess.Popen``) once it listens; raises RuntimeError if
+    it does not start within ``timeout_s``. Stop it with ``terminate()`` or :func:`request_stop`."""
+    import subprocess
+    import time
+    log = Path(log)
+    env = dict(os.environ if env is None else env)
+    env[SOCKET_ENV] = str(path)
+    with open(log, "w") as out:
+        proc = subprocess.Popen([sys.executable, "-m", "bmfcp.boundary.cli", "serve", "--socket", str(path),
+                                 "--idle-minutes", str(idle_minutes)], cwd=cwd, env=env, stdout=out,
+                                stderr=subprocess.STDOUT)
+    deadline = time.monotonic() + timeout_s
+    while "ready on" not in log.read_text():
+        if proc.poll() is not None or time.monotonic() > deadline:
+            proc.kill()
+            proc.wait()
+            raise RuntimeError(f"bmfcp serve did not start: {log.read_text()}")
+        time.sleep(0.05)
+    return proc
+
+
 def main_serve(args) -> int:
     """``bmfcp serve [--socket PATH] [--idle-minutes M] [--stop | --status]``."""
     from bmfcp.params.errors import InputError
@@ -489,5 +512,5 @@ def configure_parser(p):
     g.add_argument("--status", action="store_true", help="say whether a server is listening")
 
 
-__all__ = ["forward", "serve", "request_stop", "socket_path", "caller_fingerprint", "imported_files", "main_serve",
+__all__ = ["forward", "serve", "spawn", "request_stop", "socket_path", "caller_fingerprint", "imported_files", "main_serve",
            "SERVED", "SOCKET_ENV"]

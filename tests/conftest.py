@@ -4,6 +4,9 @@ import os
 from pathlib import Path
 
 os.environ.setdefault("BMFCP_JAX_CACHE", str(Path(__file__).resolve().parents[1] / ".jax_cache"))
+# the commands the tests start run in their own processes, never in a `bmfcp serve` the developer
+# may have running (tests/test_server.py starts its own servers and names their sockets)
+os.environ["BMFCP_SERVER"] = "off"
 
 import pytest  # noqa: E402
 

@@ -137,18 +137,21 @@ def test_no_server_or_a_dead_socket_runs_where_called(place):
     assert dead.returncode == 0 and '"converged": true' in dead.stdout
 
 
-def test_an_idle_server_stops_and_one_socket_has_one_server(place):
+def test_one_socket_has_one_server_and_an_idle_server_stops(place):
     sock, log, folder = place
-    proc = _start(sock, log, idle_minutes=0.05)
+    proc = _start(sock, log)
     second = _bmfcp(["serve", "--socket", str(sock)], _env(sock))
     assert second.returncode == 1 and "already listening" in second.stderr
+    status = _bmfcp(["serve", "--socket", str(sock), "--status"], _env(sock))
+    assert status.returncode == 0 and "listening" in status.stdout
+    stop = _bmfcp(["serve", "--socket", str(sock), "--stop"], _env(sock))
+    assert stop.returncode == 0 and proc.wait(timeout=60) == 0 and not sock.exists()
+    assert "(stop request)" in log.read_text()
+    proc = _start(sock, log, idle_minutes=0.02)                            # 1.2 s
     assert proc.wait(timeout=60) == 0 and "(idle)" in log.read_text()
     assert not sock.exists()
     status = _bmfcp(["serve", "--socket", str(sock), "--status"], _env(sock))
     assert status.returncode == 1 and "not running" in status.stdout
-    proc = _start(sock, log)
-    stop = _bmfcp(["serve", "--socket", str(sock), "--stop"], _env(sock))
-    assert stop.returncode == 0 and proc.wait(timeout=60) == 0 and not sock.exists()
     bad = _bmfcp(["serve", "--socket", str(sock), "--idle-minutes", "-1"], _env(sock))
     assert bad.returncode == 2 and "--idle-minutes" in bad.stderr
 

@@ -228,7 +228,10 @@ def _receive(conn):
     return json.loads(bytes(body)), fds
 
 
-def _child(listener, wake_r, wake_w, conn, request, fds, others=()):
+_RELAYED = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP}
+
+
+def _child(listener, wake_r, wake_w, conn, request, fds, others=(), mask=None):
     """In the forked child: become the caller's process and run its command."""
     code = 1
     try:
@@ -236,6 +239,8 @@ def _child(listener, wake_r, wake_w, conn, request, fds, others=()):
             signal.signal(s, signal.SIG_DFL)
         signal.signal(signal.SIGINT, signal.default_int_handler)
         signal.set_wakeup_fd(-1)
+        if mask is not None:
+            signal.pthread_sigmask(signal.SIG_SETMASK, mask)     # a relayed signal held: now delivered
         listener.close()
         conn.close()
         for other in others:              # the connections of commands still running
@@ -288,20 +293,17 @@ def serve(path: Path, idle_s: float = 1800.0, log=print) -> int:
     if not _SUPPORTED:
         raise ServerError("this system has no Unix sockets with descriptor passing, or no fork")
     caller = caller_fingerprint(os.environ)
+    if _listening(path):
+        raise ServerError(f"a server is already listening on {path}")
     _import_warm_modules()
     snapshot = imported_files()
     path.parent.mkdir(parents=True, exist_ok=True, mode=0o700)
-    probe = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
-    try:
-        probe.connect(str(path))
-        probe.close()
+    if _listening(path):                 # (one that started while this one imported)
         raise ServerError(f"a server is already listening on {path}")
-    except (FileNotFoundError, ConnectionRefusedError):
-        probe.close()
-        try:
-            path.unlink()
-        except FileNotFoundError:
-            pass
+    try:
+        path.unlink()                    # a socket file left by a server that died
+    except FileNotFoundError:
+        pass
     listener = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
     old_umask = os.umask(0o177)
     try:
@@ -393,9 +395,13 @@ def serve(path: Path, idle_s: float = 1800.0, log=print) -> int:
                     reason = "the code it imported changed on disk"
                     break
                 continue
+            # the caller relays Ctrl-C as soon as it knows the child: held until the child has
+            # its own handlers (delivered then), never taken by the server's inherited ones
+            held = signal.pthread_sigmask(signal.SIG_BLOCK, _RELAYED)
             pid = os.fork()
             if pid == 0:
-                _child(listener, wake_r, wake_w, conn, request, fds, tuple(children.values()))
+                _child(listener, wake_r, wake_w, conn, request, fds, tuple(children.values()), held)
+            signal.pthread_sigmask(signal.SIG_SETMASK, held)
             for fd in fds:
                 os.close(fd)
             conn.settimeout(None)

@@ -89,11 +89,8 @@ def imported_files() -> tuple:
 
 
 def _served(argv) -> bool:
-    words = list(argv)
-    if any(a in ("-h", "--help") for a in words):
-        return False
-    cmd = next((a for a in words if not a.startswith("-")), None)
-    return cmd in SERVED
+    from bmfcp.boundary.cli import _command
+    return not any(a in ("-h", "--help") for a in argv) and _command(list(argv)) in SERVED
 
 
 # ---------------------------------------------------------------------------------------------
@@ -323,7 +320,7 @@ def serve(path: Path, idle_s: float = 1800.0, log=print) -> int:
     children: dict = {}            # pid -> connection waiting for its exit status
     last = time.monotonic()
     log(f"bmfcp server ready on {path} (pid {os.getpid()}); stops after {idle_s:g} s idle, "
-        f"on `bmfcp serve --stop` or when bmfcp's code changes", flush=True)
+        f"on `bmfcp serve --stop` or when a file it imported changes", flush=True)
     reason = "idle"
     try:
         while True:

@@ -353,7 +353,9 @@ def test_client_killed_then_resumed(reference, scenario):
     assert f"resuming {out}: {len(done)} of {N_CHUNKS} chunks complete, {N_CHUNKS - len(done)} to run" in r.stdout
     for i in done:
         assert (lay.marker(i).stat().st_mtime_ns, lay.marker(i).read_bytes(), attempts(out, i)) == before[i]
-        assert [line.split()[-1] for line in attempts(out, i)] == ["start", "done"]
+        # one attempt, flown once; its "done" line follows the marker (the commit point), so a
+        # kill that lands between the two leaves a complete chunk whose log ends at "start"
+        assert [line.split()[-1] for line in attempts(out, i)] in (["start", "done"], ["start"])
     assert_every_run_once(out)
     assert_same_store(reference, out)
 

@@ -64,6 +64,21 @@ def test_a_scenario_run_keeps_its_figure_when_the_worker_dies(tmp_path, monkeypa
     assert (tmp_path / "o" / "plots" / "brick-tumble.png").stat().st_size > 10000
 
 
+def test_close_ends_an_idle_worker_and_keeps_a_figure_it_was_sent(tmp_path):
+    """close() with nothing outstanding ends the worker (no figure to lose); with a figure sent
+    and not waited for, the figure is still saved, and it is this process's figure."""
+    idle = PlotWorker.start()
+    idle.close()
+    assert idle._proc.returncode is not None
+    w = PlotWorker.start()
+    job = w.submit(tmp_path / "sent.png", **_spec())
+    assert job is not None
+    w.close()
+    assert w._proc.returncode == 0
+    save_stacked(tmp_path / "here.png", **_spec())
+    assert (tmp_path / "sent.png").read_bytes() == (tmp_path / "here.png").read_bytes()
+
+
 def test_off_switch(monkeypatch):
     monkeypatch.setenv("BMFCP_PLOT_WORKER", "off")
     assert PlotWorker.start() is None

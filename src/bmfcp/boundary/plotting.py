@@ -142,6 +142,7 @@ class PlotWorker:
     def __init__(self, proc: subprocess.Popen):
         self._proc = proc
         self._jobs = 0
+        self._open: set[int] = set()       # submitted, not yet answered
         self._done: dict[int, bool] = {}
         self._buf = b""
 
@@ -167,6 +168,7 @@ class PlotWorker:
             self._proc.stdin.flush()
         except (OSError, ValueError, pickle.PicklingError):
             return None
+        self._open.add(job)
         return job
 
     def wait(self, job: int | None) -> bool:
@@ -182,6 +184,7 @@ class PlotWorker:
                 parts = line.split(b" ", 1)
                 try:
                     self._done[int(parts[0])] = len(parts) > 1 and parts[1] == b"ok"
+                    self._open.discard(int(parts[0]))
                 except ValueError:
                     pass
                 continue
@@ -198,6 +201,11 @@ class PlotWorker:
         return self._done.pop(job)
 
     def close(self):
+        """End the worker: at once where no figure is outstanding (a command that failed before
+        its figure does not wait for matplotlib's import: 0.47 s measured), else after it has
+        drawn the figures it was sent (at most 10 s)."""
+        if not self._open and self._proc.poll() is None:
+            self._proc.kill()
         try:
             self._proc.stdin.close()
         except OSError:

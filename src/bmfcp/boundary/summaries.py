@@ -6,8 +6,12 @@ contact, the lift-off (contact ends for good) and the touchdown (contact after f
 with the track speed and the CM height then; after a touchdown, the impact: the excursions of
 theta and alpha in the ``IMPACT_WINDOW_S`` seconds after it (peak to peak, and the largest
 departure from their values at contact) and the peak vertical accelerations (``accel_*_g``),
-and every skip (the hull leaving the water after the touchdown and coming back: when, and how
-high its lowest point rose); the plot gets phase marks.
+and every skip (the hull leaving the water after the touchdown and coming back: when, how
+high its lowest point rose, and the peak accelerations of the touchdown that ends it, in the
+``IMPACT_WINDOW_S`` after it or until the hull leaves again); over the whole landing (first
+contact to the end of the run) the peak of each ``accel_*_g`` channel and its time
+(``landing_peak_*``); the plot gets phase marks (the touchdown, the return from the longest
+skip, the lift-off).
 
 ``touchdown``: a carrier landing (a scenario with a ``[ship]``). It reads the deck-relative
 hook channels and reports ``touchdown_x_m`` (along the landing-area centreline from the ramp),
@@ -25,6 +29,23 @@ from bmfcp.params.errors import InputError
 IMPACT_WINDOW_S = 10.0
 
 
+def _accel_channels(result) -> list:
+    return [name for name in sorted(result.channels) if name.startswith("accel_") and name.endswith("_g")]
+
+
+def _peaks(result, w, prefix: str) -> dict:
+    """The signed peak (largest |value|) of each ``accel_*_g`` channel over the samples ``w``, and
+    when it came (``<prefix><channel>`` and ``<prefix><channel>_time_s``)."""
+    t = np.asarray(result.time)[w]
+    out = {}
+    for name in _accel_channels(result):
+        a = np.asarray(result[name], dtype=float)[w]
+        j = int(np.argmax(np.abs(a)))
+        out[f"{prefix}{name}"] = float(a[j])
+        out[f"{prefix}{name}_time_s"] = float(t[j])
+    return out
+
+
 def _impact(result, k: int) -> dict:
     """Excursions of theta and alpha in the window after sample ``k`` (touchdown), and the peak
     |vertical accelerations| there (degrees and g, as the files give them)."""
@@ -37,10 +58,7 @@ def _impact(result, k: int) -> dict:
         y = np.degrees(np.asarray(result[f"{name}_rad"], dtype=float))
         out[f"impact_{name}_excursion_deg"] = float(np.ptp(y[w]))
         out[f"impact_{name}_max_departure_deg"] = float(np.max(np.abs(y[w] - y[k])))
-    for name in sorted(result.channels):
-        if name.startswith("accel_") and name.endswith("_g"):
-            a = np.asarray(result[name], dtype=float)[w]
-            out[f"impact_peak_{name}"] = float(a[np.argmax(np.abs(a))])
+    out.update(_peaks(result, w, "impact_peak_"))
     return out
 
 
@@ -64,6 +82,11 @@ def _skips(result, wet, k: int) -> list:
         rec = {"leaves_s": float(t[a]), "returns_s": float(t[b])}
         if depth is not None:
             rec["max_clearance_m"] = float(-np.min(depth[a:b]))
+        # the hull's touchdown at the skip's end: its own impact window (a skip can outlast the
+        # first touchdown's), up to IMPACT_WINDOW_S or until the hull leaves the water again
+        again = np.nonzero(~wet[b:])[0]
+        end = t[b + int(again[0])] if len(again) else np.inf
+        rec.update(_peaks(result, (t >= t[b]) & (t <= t[b] + IMPACT_WINDOW_S) & (t < end), "impact_peak_"))
         out.append(rec)
         i = b
     return out
@@ -90,7 +113,12 @@ def water(result, scenario, trim_point):
         out["touchdown_h_cm_m"] = _at(result, k_first, "h_cm_m")
         out.update(_impact(result, k_first))
         out["skips"] = _skips(result, wet, k_first)
+        # the whole landing, every touchdown of it: from first contact to the end of the run
+        out.update(_peaks(result, t >= t[k_first], "landing_peak_"))
         marks["touchdown"] = float(t[k_first])
+        if out["skips"]:
+            longest = max(out["skips"], key=lambda r: r["returns_s"] - r["leaves_s"])
+            marks["back after longest skip"] = longest["returns_s"]
     else:
         out["first_water_contact_time_s"] = None if not len(idx_wet) else float(t[0])
         out["touchdown_time_s"] = None

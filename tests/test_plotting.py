@@ -82,3 +82,21 @@ def test_close_ends_an_idle_worker_and_keeps_a_figure_it_was_sent(tmp_path):
 def test_off_switch(monkeypatch):
     monkeypatch.setenv("BMFCP_PLOT_WORKER", "off")
     assert PlotWorker.start() is None
+
+
+def test_every_published_channel_has_its_unit():
+    """Each output channel of the built-in aircraft, by its display name, has a unit in plots and
+    files, except the dimensionless ones (coefficients, Mach number, settings, flags)."""
+    import bmfcp
+    from bmfcp.boundary import api
+    from bmfcp.boundary.results import display_name
+    dimensionless = {"CD", "CL", "Cm", "CX", "CY", "CZ", "mach", "quat_norm", "throttle", "gear", "water_contact"}
+    seen = set()
+    for name in ("seaplane", "f18harv_pa_flaps", "f16", "nesc_brick"):
+        for si in api.output_names(bmfcp.load_aircraft(name)):
+            dn = display_name(si)[0]
+            seen.add(dn)
+            assert (plotting.unit_of(dn) == "1") == (dn in dimensionless), dn
+    assert {"accel_cm_g", "engines_power_w", "buoy_volume_m3"} <= seen
+    assert (plotting.unit_of("accel_cm_g"), plotting.unit_of("engines_power_w"), plotting.unit_of("buoy_volume_m3")) == \
+        ("g", "W", "m3")

@@ -481,8 +481,8 @@ def simulate_batch(aircraft: Aircraft, initials, inputs=None, params=None, durat
 
 
 #: units of names whose suffix :func:`bmfcp.boundary.results.unit_of` does not know (it names
-#: those of the run CSV, in display units): SI radians and a few force-model channels
-_MORE_UNITS = (("_radps", "rad/s"), ("_rad", "rad"), ("_pct", "percent"), ("_kg", "kg"), ("_m3", "m3"), ("_w", "W"))
+#: those of the run CSV, in display units): SI radians
+_MORE_UNITS = (("_radps", "rad/s"), ("_rad", "rad"))
 #: the rigid-body states' SI channel names (their units in the name, as the output channels)
 _RIGID_STATE_NAMES = {"north": "north_m", "east": "east_m", "down": "down_m", "u": "u_mps", "v": "v_mps",
                       "w": "w_mps", "p": "p_radps", "q": "q_radps", "r": "r_radps"}

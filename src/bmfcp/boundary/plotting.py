@@ -34,10 +34,16 @@ TITLE_CHARS = 92            # characters of a 10 pt title line across the figure
 DPI = 110
 
 
+#: display-name unit suffixes, the one table of them (files, plots, the batch's NetCDF units;
+#: the FMU's FMI unit names are its own): ``accel_cm_g`` is in g (9.80665 m/s^2), ``_pct`` percent
+UNIT_SUFFIXES = (("_deg", "deg"), ("_dps", "deg/s"), ("_mps", "m/s"), ("_m3", "m3"), ("_m", "m"), ("_s", "s"),
+                 ("_n", "N"), ("_pa", "Pa"), ("_nm", "N m"), ("_g", "g"), ("_w", "W"), ("_kg", "kg"),
+                 ("_pct", "%"))
+
+
 def unit_of(name: str) -> str:
     """The unit of a display channel name (``theta_deg`` -> ``deg``; no suffix: ``1``)."""
-    for suf, unit in (("_deg", "deg"), ("_dps", "deg/s"), ("_mps", "m/s"), ("_m", "m"), ("_s", "s"),
-                      ("_n", "N"), ("_pa", "Pa"), ("_nm", "N m")):
+    for suf, unit in UNIT_SUFFIXES:
         if name.endswith(suf):
             return unit
     return "1"

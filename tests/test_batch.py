@@ -362,3 +362,36 @@ def test_cli_batch_file_in_degrees_with_one_mass(tmp_path, capsys):
     assert [c for c in table.columns if "mass" in c] == ["mass_kg"]
     assert list(table["outside_data.aero"]) == list(alphas < 0)
     assert "final_alpha_deg" in table and not [c for c in table.columns if c.endswith(("_rad", "_radps"))]
+
+
+def test_cli_batch_set_is_the_edited_file(tmp_path, capsys):
+    """``bmfcp batch --set`` flies exactly the runs of the scenario file edited to say the same
+    (every variable's bits; scenario and aircraft fields), records the texts in the file's
+    attributes, and refuses a bad path or value with exit 2 before any run."""
+    base = ('name = "short"\naircraft = "f18harv"\nduration_s = 0.5\ndt_s = 0.01\noutput_dt_s = 0.1\n'
+            '[initial]\ntype = "trim"\nspeed_mps = 80.0\naltitude_m = 1000.0\n')
+    sc, edited = tmp_path / "short.toml", tmp_path / "edited.toml"
+    sc.write_text(base)
+    edited.write_text(base.replace("speed_mps = 80.0", "speed_mps = 95.0").replace("duration_s = 0.5",
+                                                                                   "duration_s = 0.3"))
+    args = ["--runs", "3", "--seed", "4", "--disperse", "mass_kg=normal(15000,200)"]
+    assert batch_main([str(sc), *args, "--set", "initial.speed_mps=95", "--set", "duration_s=0.3",
+                       "--out", str(tmp_path / "set")]) == 0
+    assert batch_main([str(edited), *args, "--out", str(tmp_path / "file")]) == 0
+    with xr.open_dataset(tmp_path / "set" / "batch.nc") as a, xr.open_dataset(tmp_path / "file" / "batch.nc") as b:
+        assert a.sizes["time"] == 4 and sorted(a.variables) == sorted(b.variables)
+        for k in a.variables:
+            np.testing.assert_array_equal(a[k].values, b[k].values, err_msg=k)
+        assert a.attrs["overrides"] == "initial.speed_mps=95; duration_s=0.3" and b.attrs["overrides"] == "none"
+        assert abs(float(a["airspeed_mps"].values[0, 0]) - 95.0) < 1e-9
+    # an aircraft field: the same as the heavier aircraft's file would fly (the mass not dispersed)
+    assert batch_main([str(sc), "--runs", "1", "--set", "aircraft.mass.mass_kg=16000", "--out", str(tmp_path / "m")]) == 0
+    with xr.open_dataset(tmp_path / "m" / "batch.nc") as m:
+        assert m.attrs["overrides"] == "aircraft.mass.mass_kg=16000"
+    capsys.readouterr()
+    assert batch_main([str(sc), "--runs", "2", "--set", "initial.speed_mps=-3", "--out", str(tmp_path / "bad")]) == 2
+    err = capsys.readouterr().err
+    assert str(sc) in err and "initial.speed_mps" in err and "-3" in err
+    assert not any((tmp_path / "bad").iterdir())          # (the folder, proved writable, holds nothing)
+    assert batch_main([str(sc), "--runs", "2", "--set", "speed", "--out", str(tmp_path / "bad2")]) == 2
+    assert "--set" in capsys.readouterr().err and not (tmp_path / "bad2").exists()     # refused before any file

@@ -403,6 +403,55 @@ def test_resume_of_a_folder_that_is_not_a_campaign(tmp_path, reference, capsys):
     assert "--resume takes the campaign's own settings" in capsys.readouterr().err
 
 
+def _same_runs(a: Path, b: Path):
+    """Every variable of two campaigns' stores equal, bit for bit (their attributes name their
+    own scenario files and --set texts)."""
+    with xr.open_zarr(a / campaign.STORE, consolidated=False) as x, xr.open_zarr(b / campaign.STORE,
+                                                                                consolidated=False) as y:
+        assert sorted(x.variables) == sorted(y.variables)
+        for k in x.variables:
+            u, v = x[k].values, y[k].values
+            assert u.dtype == v.dtype and u.shape == v.shape, k
+            assert np.array_equal(u.view(np.int64), v.view(np.int64)) if u.dtype.kind == "f" else np.array_equal(u, v), k
+
+
+def test_set_is_kept_by_the_campaign_and_applied_again_on_resume(scenario, capsys):
+    """``--set`` in a campaign: the runs of the edited scenario file (the bits), the texts in
+    campaign.json; a resumed campaign applies them again (the chunk flown again is the same bits),
+    ``--resume`` with ``--set`` and another ``--set`` into the folder are refused."""
+    small = ["--runs", "8", "--chunk", "4", "--seed", "2", "--disperse", "mass_kg=normal(15000,300)", "--workers", "0"]
+    edited = scenario.parent / "short-85.toml"
+    edited.write_text(SCENARIO.replace("speed_mps = 80.0", "speed_mps = 85.0"))
+    a, b = scenario.parent / "set-a", scenario.parent / "set-b"
+    assert batch_main([str(scenario), *small, "--set", "initial.speed_mps=85", "--out", str(a)]) == 0
+    assert batch_main([str(edited), *small, "--out", str(b)]) == 0
+    m = json.loads(campaign.Layout(a).manifest.read_text())
+    assert m["overrides"] == ["initial.speed_mps=85"] and json.loads(campaign.Layout(b).manifest.read_text())["overrides"] == []
+    assert json.loads((a / "summary.json").read_text())["overrides"] == ["initial.speed_mps=85"]
+    _same_runs(a, b)
+    with xr.open_zarr(a / campaign.STORE, consolidated=False) as s:
+        assert abs(float(s["airspeed_mps"].values[0, 0]) - 85.0) < 1e-9
+    capsys.readouterr()
+    assert batch_main(["--status", str(a)]) == 0
+    assert "--set initial.speed_mps=85" in capsys.readouterr().out
+    # a chunk not complete (its marker gone, as after a kill before it): --resume flies it again
+    lay = campaign.Layout(a)
+    lay.marker(1).unlink()
+    (a / "summary.csv").unlink()
+    assert batch_main(["--resume", str(a), "--workers", "0"]) == 0
+    assert "1 to run" in capsys.readouterr().out
+    _same_runs(a, b)
+    assert [line.split()[-1] for line in attempts(a, 1)] == ["start", "done", "start", "done"]
+    before = _snapshot(a)
+    assert batch_main(["--resume", str(a), "--set", "initial.speed_mps=90"]) == 2
+    err = capsys.readouterr().err
+    assert "'--set'" in err and "--resume takes the campaign's own settings" in err
+    assert batch_main([str(scenario), *small, "--set", "initial.speed_mps=90", "--out", str(a)]) == 2
+    err = capsys.readouterr().err
+    assert "holds another campaign" in err and "'overrides'" in err
+    assert _snapshot(a) == before
+
+
 def test_negative_workers_is_bad_input(scenario, capsys):
     """``--workers -1`` is refused (it is not ``--workers`` alone, one worker per core)."""
     out = scenario.parent / "negative-workers"

@@ -897,6 +897,9 @@ def configure_parser(p: argparse.ArgumentParser):
                         "v_mps, w_mps, p_dps, q_dps, r_dps, phi_deg, theta_deg, psi_deg, airspeed_mps, alpha_deg, "
                         "beta_deg, <control>_deg (an angle) or <control> (a setting, e.g. throttle), or a dotted path "
                         "into the aircraft; repeatable")
+    from bmfcp.params.overrides import SET_HELP
+    p.add_argument("--set", action="append", default=[], metavar="PATH=VALUE", dest="overrides",
+                   help=SET_HELP + " (the same in every run; a campaign keeps them in DIR/campaign.json)")
     p.add_argument("--out", default=None, help="output folder (default out/<scenario>-batch)")
     p.add_argument("--format", choices=["netcdf", "parquet"], default="netcdf", help="time-history file format")
     p.add_argument("--chunk", type=int, default=None,
@@ -939,6 +942,8 @@ class BatchSetup:
     #: ``drawn -> n wind fields``: the scenario's wind of each run, from the drawn values (its
     #: turbulence seed for ``--disperse turbulence_seed=...``, a ship's dispersed speed), or None
     wind_for_runs: object = None
+    #: the ``--set PATH=VALUE`` texts the scenario was loaded with (the same in every run)
+    overrides: tuple = ()
 
     def drawn(self, first: int, n: int) -> dict:
         """The drawn values of runs ``first .. first + n - 1`` (checked)."""
@@ -961,7 +966,7 @@ class BatchSetup:
         each dispersed value was drawn), as ``bmfcp batch`` writes them."""
         disp = self.dispersions
         ds.attrs.update({"scenario": self.name, "seed": int(self.seed), "dispersions": "; ".join(
-            f"{d.name}={d}" for d in disp) or "none"})
+            f"{d.name}={d}" for d in disp) or "none", "overrides": "; ".join(self.overrides) or "none"})
         for d in disp:
             for k in (d.name, f"{d.name}_dispersed"):
                 if k in ds.coords:
@@ -984,17 +989,25 @@ def check_batch_arguments(args):
     return [parse_dispersion(s) for s in args.disperse]
 
 
-def load_batch_scenario(scenario):
+def parse_overrides(texts) -> tuple:
+    """``--set`` texts as (path, value) pairs (the form of each checked now)."""
+    from bmfcp.params.overrides import parse_assignment
+    return tuple(parse_assignment(a) for a in texts)
+
+
+def load_batch_scenario(scenario, overrides=()):
+    """The scenario of a batch, with ``overrides`` ((path, value) pairs of ``--set``) applied."""
     from bmfcp.boundary.scenario import load_scenario
-    sc = load_scenario(scenario)
+    sc = load_scenario(scenario, overrides)
     if sc.model != "nonlinear":
         raise InputError("batch runs fly the nonlinear model only", file=str(sc.file), field="model", value=sc.model)
     return sc
 
 
-def prepare_batch(sc, disp, n_runs: int, seed: int, *, memory_runs: int | None = None) -> BatchSetup:
+def prepare_batch(sc, disp, n_runs: int, seed: int, *, memory_runs: int | None = None, overrides=()) -> BatchSetup:
     """Load, check and trim what a batch of ``n_runs`` of scenario ``sc`` needs (the dispersions
-    drawn and checked for all runs first); ``memory_runs``: the runs held at once (a chunk)."""
+    drawn and checked for all runs first); ``memory_runs``: the runs held at once (a chunk);
+    ``overrides``: the ``--set`` texts ``sc`` was loaded with (recorded in the files' attributes)."""
     from bmfcp.boundary import api
     from bmfcp.boundary.runner import check_events, check_memory
     from bmfcp.boundary.scenario import events as scenario_events
@@ -1028,7 +1041,7 @@ def prepare_batch(sc, disp, n_runs: int, seed: int, *, memory_runs: int | None =
         controller = build_controller(sc.controller, aircraft, tp)
     return BatchSetup(sc.name, str(sc.file), aircraft, np.asarray(c0, dtype=float), np.asarray(u0, dtype=float), sig,
                       wind, tuple(evs), controller, tuple(disp), int(seed), int(n_runs), float(sc.duration),
-                      float(sc.dt), float(sc.output_dt), wind_for_runs)
+                      float(sc.dt), float(sc.output_dt), wind_for_runs, tuple(overrides))
 
 
 def run_batch_args(args, progress=print) -> int:
@@ -1043,11 +1056,11 @@ def run_batch_args(args, progress=print) -> int:
     if args.scenario is None:
         raise InputError("required (a built-in scenario name or a scenario TOML)", field="SCENARIO")
     disp = check_batch_arguments(args)
-    sc = load_batch_scenario(args.scenario)
+    sc = load_batch_scenario(args.scenario, parse_overrides(getattr(args, "overrides", ())))
     out = Path(args.out or Path("out") / f"{sc.name}-batch")
     prepare_out_dir(out, field="--out", files=(out / ("batch.parquet" if args.format == "parquet" else "batch.nc"),
                                                out / "summary.csv"))
-    setup = prepare_batch(sc, disp, args.runs, args.seed)
+    setup = prepare_batch(sc, disp, args.runs, args.seed, overrides=getattr(args, "overrides", ()))
     drawn = setup.drawn(0, args.runs)
     kw = setup.runs(0, args.runs, drawn)
     try:

@@ -45,8 +45,10 @@ DEFAULT_CHUNK = 128
 #: fault injection for the tests: seconds a task sleeps between flying its chunk and writing it
 DELAY_ENV = "BMFCP_CAMPAIGN_TEST_DELAY_S"
 #: what must agree for two manifests to be the same campaign
-IDENTITY = ("format", "scenario_sha256", "aircraft", "aircraft_sha256", "runs", "seed", "dispersions", "chunk_size",
-            "bmfcp_version", "jax_version", "numpy_version")
+IDENTITY = ("format", "scenario_sha256", "aircraft", "aircraft_sha256", "overrides", "runs", "seed", "dispersions",
+            "chunk_size", "bmfcp_version", "jax_version", "numpy_version")
+#: the value of an identity field a manifest written before the field existed stands for
+_IDENTITY_DEFAULTS = {"overrides": []}
 #: Dask retries of a task that raised (a worker that died is rescheduled by the scheduler itself)
 RETRIES = 2
 
@@ -209,20 +211,22 @@ def _dispersions_from(m: dict):
     return [Dispersion(n, k, float(a), float(b)) for n, k, a, b in m["dispersions"]]
 
 
-def new_manifest(sc, disp, disperse_texts, runs, seed, chunk) -> dict:
-    """The manifest of a new campaign (without the digest of its initial state, added after the trim)."""
+def new_manifest(sc, disp, disperse_texts, runs, seed, chunk, overrides=()) -> dict:
+    """The manifest of a new campaign (without the digest of its initial state, added after the
+    trim); ``overrides``: the ``--set PATH=VALUE`` texts, applied again on ``--resume``."""
     ac = Path(sc.aircraft)
     return {"kind": KIND, "format": FORMAT, "scenario": sc.name, "scenario_file": str(Path(sc.file).resolve()),
             "scenario_sha256": _sha256(sc.file), "aircraft": sc.aircraft,
             "aircraft_sha256": _sha256(ac) if sc.aircraft.endswith(".toml") and ac.is_file() else None,
-            "runs": int(runs), "seed": int(seed), "dispersions": _dispersion_list(disp),
+            "overrides": list(overrides), "runs": int(runs), "seed": int(seed), "dispersions": _dispersion_list(disp),
             "disperse": list(disperse_texts), "chunk_size": int(chunk), "n_chunks": -(-int(runs) // int(chunk)),
             **_versions(), "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
             "plots": _plot_channels(sc)}
 
 
 def _differences(a: dict, b: dict) -> dict:
-    return {k: {"this": a.get(k), "DIR's": b.get(k)} for k in IDENTITY if a.get(k) != b.get(k)}
+    get = lambda m, k: m.get(k, _IDENTITY_DEFAULTS.get(k))        # noqa: E731
+    return {k: {"this": get(a, k), "DIR's": get(b, k)} for k in IDENTITY if get(a, k) != get(b, k)}
 
 
 def inputs_digest(setup) -> str:
@@ -769,7 +773,8 @@ def finish(root, manifest: dict, say=print, sc=None) -> int:
     stats = num.describe().T[["mean", "std", "min", "max"]]
     counts = {str(k): int(v) for k, v in table["stop_reason"].value_counts().items()}
     summary = {"scenario": manifest["scenario"], "runs": n, "seed": manifest["seed"],
-               "dispersions": manifest["disperse"], "chunk_size": manifest["chunk_size"], "stops": counts,
+               "dispersions": manifest["disperse"], "overrides": manifest.get("overrides", []),
+               "chunk_size": manifest["chunk_size"], "stops": counts,
                "diverged": int((table["stop_code"] == 2).sum()),
                "statistics": {c: {k: (None if not np.isfinite(v) else float(v)) for k, v in row.items()}
                               for c, row in stats.iterrows()},
@@ -801,7 +806,8 @@ def status_text(root) -> str:
     finished = (lay.root / "summary.csv").exists() and len(done) == m["n_chunks"]
     lines = [f"campaign {lay.root}: scenario {m['scenario']} ({m['scenario_file']}, sha256 {m['scenario_sha256'][:12]}), "
              f"{n} runs in {m['n_chunks']} chunks of {chunk}, seed {m['seed']}, dispersions: "
-             f"{'; '.join(m['disperse']) or 'none'}; bmfcp {m['bmfcp_version']}",
+             f"{'; '.join(m['disperse']) or 'none'}"
+             + (f", --set {'; '.join(m['overrides'])}" if m.get("overrides") else "") + f"; bmfcp {m['bmfcp_version']}",
              f"complete: {len(done)} of {m['n_chunks']} chunks, {runs_done} of {n} runs "
              f"({100 * runs_done / n:.1f} %)" + (f"; {len(tried)} chunks started but not complete" if tried else "")]
     if finished:
@@ -832,7 +838,7 @@ def _check_new_dir(out: Path, manifest: dict):
 
 def run_campaign_args(args, progress=print) -> int:
     """``bmfcp batch`` with ``--workers``, ``--scheduler``, ``--resume`` or ``--status``."""
-    from bmfcp.boundary.batch import check_batch_arguments, load_batch_scenario, prepare_batch
+    from bmfcp.boundary.batch import check_batch_arguments, load_batch_scenario, parse_overrides, prepare_batch
     from bmfcp.boundary.runner import prepare_out_dir
     say = progress or (lambda *_: None)
     if args.status is not None:
@@ -862,9 +868,14 @@ def run_campaign_args(args, progress=print) -> int:
         if args.disperse or args.seed != 0:
             raise InputError("--resume takes the campaign's own settings from DIR/campaign.json",
                              field="--disperse/--seed", value=args.disperse or args.seed)
+        if getattr(args, "overrides", None):
+            raise InputError("--resume takes the campaign's own settings from DIR/campaign.json (its --set "
+                             "values too)", field="--set", value=args.overrides,
+                             allowed="--resume DIR [--workers K | --scheduler ADDRESS]")
         out = Path(args.resume)
         manifest = read_manifest(out)
-        sc = load_batch_scenario(manifest["scenario_file"])
+        overrides = list(manifest.get("overrides", []))
+        sc = load_batch_scenario(manifest["scenario_file"], parse_overrides(overrides))
         if _sha256(sc.file) != manifest["scenario_sha256"]:
             raise InputError("the scenario file has changed since the campaign started", file=str(sc.file),
                              field="scenario_sha256", value=_sha256(sc.file), allowed=manifest["scenario_sha256"])
@@ -879,11 +890,12 @@ def run_campaign_args(args, progress=print) -> int:
         if args.scenario is None:
             raise InputError("required (a built-in scenario name or a scenario TOML)", field="SCENARIO")
         disp = check_batch_arguments(args)
-        sc = load_batch_scenario(args.scenario)
+        overrides = list(getattr(args, "overrides", ()))
+        sc = load_batch_scenario(args.scenario, parse_overrides(overrides))
         out = Path(args.out or Path("out") / f"{sc.name}-batch")
         runs, seed = args.runs, args.seed
         chunk = min(args.chunk or DEFAULT_CHUNK, runs)
-        manifest = new_manifest(sc, disp, args.disperse, runs, seed, chunk)
+        manifest = new_manifest(sc, disp, args.disperse, runs, seed, chunk, overrides)
         _check_new_dir(out, manifest)
     lay = Layout(out)
     client = cluster = None
@@ -895,7 +907,7 @@ def run_campaign_args(args, progress=print) -> int:
         with _Lock(lay):
             if args.resume is None:
                 _check_new_dir(out, manifest)          # again, holding the lock: no other client got here first
-            setup = prepare_batch(sc, disp, runs, seed, memory_runs=chunk)
+            setup = prepare_batch(sc, disp, runs, seed, memory_runs=chunk, overrides=overrides)
             digest = inputs_digest(setup)
             if args.resume is None:
                 manifest["inputs_sha256"] = digest

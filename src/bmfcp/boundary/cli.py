@@ -94,10 +94,8 @@ def _parser(command=None):
                         "NASA/TM-2015-218675): a column for each channel the run has (a flat-Earth run has no "
                         "latitude, longitude, ECEF, ECI, gravity or atmosphere columns; stdout names what was "
                         "left out); the path is checked before the run")
-    r.add_argument("--set", action="append", default=[], metavar="PATH=VALUE", dest="overrides",
-                   help="replace a field of the scenario file (initial.speed_mps=31, events[0].value=2) or, as "
-                        "aircraft.PATH, of its aircraft file (aircraft.mass.mass_kg=13000, "
-                        "aircraft.forces.engines.power_max_w=3.2e5), checked as the file is; repeatable")
+    from bmfcp.params.overrides import SET_HELP
+    r.add_argument("--set", action="append", default=[], metavar="PATH=VALUE", dest="overrides", help=SET_HELP)
     # The commands whose options live in their own modules: those modules import JAX, so they are
     # imported only for the command being run (``bmfcp --help``, ``aircraft list`` and
     # ``scenarios list`` then start in a fraction of a second, without JAX).

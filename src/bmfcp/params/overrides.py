@@ -15,6 +15,11 @@ import tomllib
 
 from bmfcp.params.errors import InputError
 
+#: the help text of the commands' ``--set`` option (run, batch)
+SET_HELP = ("replace a field of the scenario file (initial.speed_mps=31, events[0].value=2) or, as aircraft.PATH, of "
+            "its aircraft file (aircraft.mass.mass_kg=13000, aircraft.forces.engines.power_max_w=3.2e5), checked "
+            "as the file is; repeatable")
+
 _SEG = re.compile(r"([A-Za-z_][\w-]*)((?:\[\d+\])*)")
 
 

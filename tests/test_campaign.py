@@ -312,8 +312,15 @@ def test_a_worker_killed_mid_chunk(reference, scenario, dask_cluster):
                 if lines and lines[-1].split()[2:] == [str(victim.pid), "start"] and not lay.marker(i).exists():
                     return i
             return None
-        _wait_for(lambda: victim_mid_chunk() is not None, 240, "the worker to start a chunk")
-        hit = victim_mid_chunk()
+        # stopped (SIGSTOP) before it is looked at, the victim cannot finish the chunk in between
+        hit, deadline = None, time.monotonic() + 240
+        while hit is None:
+            _wait_for(lambda: victim_mid_chunk() is not None, max(1.0, deadline - time.monotonic()),
+                      "the worker to start a chunk")
+            victim.send_signal(signal.SIGSTOP)
+            hit = victim_mid_chunk()
+            if hit is None:                       # it wrote the marker just before it was stopped
+                victim.send_signal(signal.SIGCONT)
         victim.send_signal(signal.SIGKILL)
         victim.wait(timeout=30)
         stdout, stderr = proc.communicate(timeout=300)

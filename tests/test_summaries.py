@@ -75,3 +75,19 @@ def test_a_landing_with_no_skip_has_one_touchdown_mark():
                                  None)
     assert out["skips"] == [] and marks == {"touchdown": 3.0}
     assert out["landing_peak_accel_cm_g"] == out["impact_peak_accel_cm_g"] == -0.7
+
+
+def test_a_takeoffs_water_run_peaks_end_at_the_liftoff():
+    """Starting afloat: the peaks of the water run (start to lift-off), not of the flight after."""
+    t = np.round(np.arange(0.0, 30.0 + 1e-9, 0.05), 10)
+    wet = t < 20.0
+    a = np.zeros_like(t)
+    a[np.isclose(t, 12.0)] = -1.3                 # a slam on the run
+    a[np.isclose(t, 25.0)] = 3.0                  # in the air, after the lift-off (a gust, say)
+    out, marks = summaries.water(_Result(t, water_contact=wet.astype(float), accel_bow_g=a), SimpleNamespace(file="x"),
+                                 None)
+    assert out["liftoff_time_s"] == 20.0 and out["touchdown_time_s"] is None and marks == {"liftoff": 20.0}
+    assert out["takeoff_run_peak_accel_bow_g"] == -1.3 and out["takeoff_run_peak_accel_bow_g_time_s"] == 12.0
+    assert "landing_peak_accel_bow_g" not in out
+    stays = summaries.water(_Result(t, water_contact=np.ones_like(t), accel_bow_g=a), SimpleNamespace(file="x"), None)[0]
+    assert stays["liftoff_time_s"] is None and stays["takeoff_run_peak_accel_bow_g"] == 3.0      # all of it on the water

@@ -10,8 +10,9 @@ and every skip (the hull leaving the water after the touchdown and coming back: 
 high its lowest point rose, and the peak accelerations of the touchdown that ends it, in the
 ``IMPACT_WINDOW_S`` after it or until the hull leaves again); over the whole landing (first
 contact to the end of the run) the peak of each ``accel_*_g`` channel and its time
-(``landing_peak_*``); the plot gets phase marks (the touchdown, the return from the longest
-skip, the lift-off).
+(``landing_peak_*``); for a run that starts on the water, the same peaks over its water run,
+from the start to the lift-off (``takeoff_run_peak_*``); the plot gets phase marks (the
+touchdown, the return from the longest skip, the lift-off).
 
 ``touchdown``: a carrier landing (a scenario with a ``[ship]``). It reads the deck-relative
 hook channels and reports ``touchdown_x_m`` (along the landing-area centreline from the ramp),
@@ -130,6 +131,10 @@ def water(result, scenario, trim_point):
         marks["liftoff"] = float(t[k])
     else:
         out["liftoff_time_s"] = None
+    if wet[0]:
+        # a take-off's water run, from the start to the lift-off (or the end, if it stays on)
+        end = out["liftoff_time_s"] if out["liftoff_time_s"] is not None else np.inf
+        out.update(_peaks(result, t <= end, "takeoff_run_peak_"))
     out["ends_afloat"] = bool(wet[-1])
     return out, marks
 

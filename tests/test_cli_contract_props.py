@@ -220,6 +220,31 @@ def test_trim_flags(speed, gamma, alt, heading, bank, throttle, sub):
                                       "--throttle")), out
 
 
+SET_PATHS = st.one_of(
+    st.sampled_from(["duration_s", "dt_s", "output_dt_s", "initial.speed_mps", "initial.altitude_m", "initial.type",
+                     "inputs[0].amplitude_deg", "inputs[7].amplitude_deg", "events[0].value", "wind.north_mps",
+                     "aircraft.mass.mass_kg", "aircraft.forces.aero.type", "aircraft.no_such_table.x", "no_such_key",
+                     "initial", "aircraft", "aircraft.mass", "a..b", "x[", "[0]", "", "name"]),
+    st.text(max_size=12))
+SET_VALUES = st.one_of(st.sampled_from(["31.5", "-3", "0", "nan", "inf", "1e309", '"text"', "[1, 2]", "true", "{a = 1}",
+                                        "", "=", "0x10", "1_000", "2026-12-15"]), st.text(max_size=8))
+
+
+@settings(max_examples=150, **SETTINGS)
+@given(cmd=st.sampled_from(["run", "batch"]), sets=st.lists(st.tuples(SET_PATHS, SET_VALUES), min_size=1, max_size=3))
+def test_set_never_fails_uncaught(short_scenario, tmp_path, cmd, sets):
+    """``--set PATH=VALUE`` (run and batch), any path and value: refused (exit 2, naming --set or
+    the file) or the work starts."""
+    argv = [cmd, short_scenario, "--out", tmp_path / "o"] + (["--runs", "2"] if cmd == "batch" else [])
+    for path, value in sets:
+        argv.append(f"--set={path}={value}")
+    rc, out = cli(argv)
+    outcome = decided(rc, out)
+    event(f"{cmd}: {outcome}")
+    if outcome == "refused":
+        assert "--set" in out or str(short_scenario) in out or ".toml" in out, out
+
+
 DISPERSIBLE = {   # name -> is the constant value v flyable? (f18harv; its limits from the file)
     "mass_kg": lambda v: v > 0,
     "inertia_scale": lambda v: v > 0,

@@ -377,6 +377,7 @@ def test_cli_batch_set_is_the_edited_file(tmp_path, capsys):
     args = ["--runs", "3", "--seed", "4", "--disperse", "mass_kg=normal(15000,200)"]
     assert batch_main([str(sc), *args, "--set", "initial.speed_mps=95", "--set", "duration_s=0.3",
                        "--out", str(tmp_path / "set")]) == 0
+    assert "--set initial.speed_mps=95; duration_s=0.3 (every run)" in capsys.readouterr().out
     assert batch_main([str(edited), *args, "--out", str(tmp_path / "file")]) == 0
     with xr.open_dataset(tmp_path / "set" / "batch.nc") as a, xr.open_dataset(tmp_path / "file" / "batch.nc") as b:
         assert a.sizes["time"] == 4 and sorted(a.variables) == sorted(b.variables)

@@ -431,6 +431,7 @@ def test_set_is_kept_by_the_campaign_and_applied_again_on_resume(scenario, capsy
     edited.write_text(SCENARIO.replace("speed_mps = 80.0", "speed_mps = 85.0"))
     a, b = scenario.parent / "set-a", scenario.parent / "set-b"
     assert batch_main([str(scenario), *small, "--set", "initial.speed_mps=85", "--out", str(a)]) == 0
+    assert "--set initial.speed_mps=85 (every run)" in capsys.readouterr().out
     assert batch_main([str(edited), *small, "--out", str(b)]) == 0
     m = json.loads(campaign.Layout(a).manifest.read_text())
     assert m["overrides"] == ["initial.speed_mps=85"] and json.loads(campaign.Layout(b).manifest.read_text())["overrides"] == []

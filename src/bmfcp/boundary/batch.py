@@ -1205,6 +1205,8 @@ def format_summary(ds, table, name="") -> str:
              f"{ds.attrs['duration_s']:g} s at dt {ds.attrs['dt_s']:g} s; "
              + ", ".join(f"{int((table.stop_code == k).sum())} {t}" for k, t in STOP_TEXT.items()
                          if (table.stop_code == k).any())]
+    if ds.attrs.get("overrides", "none") != "none":
+        lines.append(f"--set {ds.attrs['overrides']} (every run)")
     text = outside_data_text(ds, table)
     if text:
         lines.append(text)

@@ -96,6 +96,8 @@ def _parser(command=None):
                         "left out); the path is checked before the run")
     from bmfcp.params.overrides import SET_HELP
     r.add_argument("--set", action="append", default=[], metavar="PATH=VALUE", dest="overrides", help=SET_HELP)
+    r.add_argument("--quiet", action="store_true",
+                   help="no live status line (trimming, flying, writing) on the terminal's stderr")
     # The commands whose options live in their own modules: those modules import JAX, so they are
     # imported only for the command being run (``bmfcp --help``, ``aircraft list`` and
     # ``scenarios list`` then start in a fraction of a second, without JAX).
@@ -376,8 +378,12 @@ def _dispatch(args) -> int:
             nesc_path = _nesc_csv_target(args)         # so does a bad --nesc-csv path
             from bmfcp.params.overrides import parse_assignment
             overrides = tuple(parse_assignment(a) for a in args.overrides)
+            from pathlib import Path
+
+            from bmfcp.boundary.progress import Status
+            status = stack.enter_context(Status(Path(args.scenario).stem, enabled=None if not args.quiet else False))
             result, _ = run_scenario(args.scenario, args.out, out_field="--out", overrides=overrides,
-                                     plotter=plotter)
+                                     plotter=plotter, status=status)
         if nesc_path is not None:
             from bmfcp.boundary.nesc_csv import write_nesc_csv
             print(write_nesc_csv(result, nesc_path, field="--nesc-csv").note())

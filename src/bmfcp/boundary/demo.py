@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 from pathlib import Path
 
 CASES = ["carrier-landing", "carrier-landing-nonlinear", "carrier-landing-airwake", "carrier-landing-airwake-linear",
@@ -13,7 +14,9 @@ CASES = ["carrier-landing", "carrier-landing-nonlinear", "carrier-landing-airwak
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--out", default="out")
+    ap.add_argument("--quiet", action="store_true", help="no live status line on the terminal")
     args = ap.parse_args(argv)
+    start = time.monotonic()
     from bmfcp.boundary.config import configure
     configure()
     from bmfcp.boundary.runner import run_scenario
@@ -21,19 +24,25 @@ def main(argv=None) -> int:
     from bmfcp.params.errors import InputError
     from bmfcp.motion.trim import TrimError
     from bmfcp.boundary.plotting import PlotWorker
+    from bmfcp.boundary.progress import Status, elapsed
     out = Path(args.out)
     results = {}
     status = 0
     plotter = PlotWorker.start()            # draws each case's figure while the next one flies
     try:
-        for name in CASES:
+        for k, name in enumerate(CASES, 1):
             if name not in list_builtin():
                 print(f"{name}: not available in this version, skipped")
                 continue
+            t0 = time.monotonic()
+            # which case, of how many, and how long it took: a first demo compiles every model
+            def said(text, k=k, t0=t0):
+                print(f"[{k}/{len(CASES)}] {text} ({elapsed(time.monotonic() - t0)})", flush=True)
             try:
-                results[name], _ = run_scenario(name, out / name, plotter=plotter)
+                with Status(f"[{k}/{len(CASES)}] {name}", enabled=None if not args.quiet else False) as st:
+                    results[name], _ = run_scenario(name, out / name, plotter=plotter, progress=said, status=st)
             except (InputError, TrimError) as e:
-                print(f"{name}: failed: {e}", file=sys.stderr)
+                print(f"[{k}/{len(CASES)}] {name}: failed: {e}", file=sys.stderr)
                 status = 1
     finally:
         if plotter is not None:
@@ -61,6 +70,7 @@ def main(argv=None) -> int:
                          for n in ("hook_height_m", "hook_height_error_m", "glide_path_lateral_error_m",
                                    "hook_height_above_deck_m")})
         print(f"airwake linear vs nonlinear overlay: {path}")
+    print(f"demo: {len(results)} of {len(CASES)} case studies in {elapsed(time.monotonic() - start)}, under {out}/")
     return status
 
 

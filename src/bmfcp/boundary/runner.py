@@ -185,11 +185,14 @@ def preload_programs(sc, aircraft, sig, wind, evs) -> list:
 
 
 def run_scenario(name_or_path, out_dir=None, *, write=True, progress=print, out_field="out_dir", overrides=(),
-                 plotter=None):
+                 plotter=None, status=None):
     """Fly a scenario file and write its results; ``overrides``: ``(path, value)`` pairs that
     replace fields of the scenario or (``aircraft.PATH``) its aircraft file (``--set``);
     ``plotter``: a :class:`bmfcp.boundary.plotting.PlotWorker` that draws the figure while the
-    CSV and the summary are written (the figure is drawn here if it cannot)."""
+    CSV and the summary are written (the figure is drawn here if it cannot); ``status``: a
+    :class:`bmfcp.boundary.progress.Status` told each phase (trimming, flying, writing)."""
+    from bmfcp.boundary.progress import QUIET
+    status = QUIET if status is None else status
     sc = load_scenario(name_or_path, overrides)
     out = Path(out_dir or Path("out") / sc.name)
     plot_file = out / "plots" / f"{sc.name}.png"
@@ -214,6 +217,7 @@ def run_scenario(name_or_path, out_dir=None, *, write=True, progress=print, out_
         check_plot_channels(sc, plot_channel_names(tuple(names) + sea_channel_names(aircraft)))
     preloading = preload_programs(sc, aircraft, sig, wind, evs)
     try:
+        status.phase("trimming" if sc.initial.data.get("type") == "trim" else "setting up")
         tp, c0, u0 = initial_condition(sc, aircraft, api.trim)
         controller = None
         if sc.controller is not None:
@@ -221,6 +225,8 @@ def run_scenario(name_or_path, out_dir=None, *, write=True, progress=print, out_
             allowed = plot_channel_names(tuple(names) + sea_channel_names(aircraft), controller, aircraft.name)
             if write and allowed is not None:
                 check_plot_channels(sc, allowed)
+        status.phase(f"flying {sc.duration:g} s of flight{' (linear model)' if sc.model == 'linear' else ''}"
+                     " (a first run compiles it first)")
         if sc.model == "linear":
             from bmfcp.boundary.linear_runner import run_linear_scenario as run_linear
             result = run_linear(sc, aircraft, tp, sig, wind, controller, evs)
@@ -245,6 +251,7 @@ def run_scenario(name_or_path, out_dir=None, *, write=True, progress=print, out_
         more, marks = SUMMARIES[kind](result, sc, tp)
         extra.update(more)
     if write:
+        status.phase("writing the CSV, summary and plot")
         chans = sc.plots or DEFAULT_PLOTS
         check_plot_channels(sc, plot_channel_names(tuple(result.channels)))   # (a controller not probed before)
         (out / "plots").mkdir(parents=True, exist_ok=True)
@@ -255,6 +262,7 @@ def run_scenario(name_or_path, out_dir=None, *, write=True, progress=print, out_
         if job is None or not plotter.wait(job):
             from bmfcp.boundary.plotting import save_stacked
             save_stacked(plot_file, **spec)
+        status.clear()
         if progress:
             progress(f"{sc.name}: {result.message}; {len(result.time)} samples to {out}/")
     return result, extra

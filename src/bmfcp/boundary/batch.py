@@ -336,6 +336,9 @@ def simulate_batch(aircraft: Aircraft, initials, inputs=None, params=None, durat
     import xarray as xr
     from bmfcp.boundary.api import check_timing
 
+    if not shapes_only:
+        from bmfcp.boundary.config import warn_if_unconfigured
+        warn_if_unconfigured()      # a process without bmfcp.configure(): say what it costs
     duration, dt, output_dt, t0 = check_timing(duration, dt, output_dt, t0)
     c0, u0 = _initial_states(aircraft, initials, controls)
     params = dict(params or {})

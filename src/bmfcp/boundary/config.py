@@ -122,4 +122,39 @@ def configure(*, xla_flags: bool | None = None, cpu_devices: int | None | bool =
     return Configuration(tuple(extra), added_devices, folder, too_late)
 
 
-__all__ = ["configure", "Configuration", "cores", "default_cache_dir"]
+class PerformanceWarning(UserWarning):
+    """A computation that runs, correctly, slower than it could (filter it as any warning)."""
+
+
+def unconfigured_cost() -> str | None:
+    """What a batch loses in this process for want of :func:`configure` (None: nothing): fewer
+    CPU devices than cores (the runs are split over the devices) and no one-kernel loop option.
+    Read from the process's own settings (``XLA_FLAGS``, ``jax.devices()``), not from a flag of
+    ours: a user who set the options by hand is configured too."""
+    import jax
+
+    devices = jax.devices()
+    if not devices or devices[0].platform != "cpu":
+        return None
+    lost = []
+    n = cores()
+    if len(devices) < n:
+        lost.append(f"its runs go to {len(devices)} of the {n} cores")
+    if "xla_cpu_small_while_loop_byte_threshold" not in os.environ.get("XLA_FLAGS", ""):
+        lost.append("each integration step launches its kernels one by one")
+    if not lost:
+        return None
+    return ("bmfcp.configure() was not called before JAX started, so " + " and ".join(lost) + " (512 dispersed "
+            "F-16 runs on 2 cores: 2.9x slower); call bmfcp.configure() "
+            "first thing, before any JAX computation")
+
+
+def warn_if_unconfigured(stacklevel: int = 3) -> None:
+    """Warn (:class:`PerformanceWarning`, once per calling place) if :func:`unconfigured_cost`."""
+    text = unconfigured_cost()
+    if text is not None:
+        warnings.warn(text, PerformanceWarning, stacklevel=stacklevel)
+
+
+__all__ = ["configure", "Configuration", "cores", "default_cache_dir", "PerformanceWarning", "unconfigured_cost",
+           "warn_if_unconfigured"]

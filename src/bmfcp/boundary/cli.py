@@ -267,6 +267,10 @@ def _dispatch(args) -> int:
         for n, desc in builtin_descriptions():
             print(f"{n:28s} {desc}")
         return 0
+    for dest, flag in (("out", "--out"), ("output", "-o/--output"), ("nesc_csv", "--nesc-csv")):
+        v = getattr(args, dest, None)
+        if isinstance(v, str) and not v.strip():       # (an empty --out is not "the default folder")
+            raise InputError("empty: no path", field=flag, value=v, allowed="a path (or leave the option out)")
     import bmfcp
     if args.cmd == "trim":
         from bmfcp.boundary.scenario import check_path_argument

@@ -43,7 +43,12 @@ def prepare_out_dir(out, *, field="--out", files=()):
     """Make the output folder ``out`` (and the folders of ``files``) and prove it writable by
     writing and removing a file in each, before any run: a path that is a file, lies under a
     file (``/dev/null/x``), or cannot be written is an InputError naming ``field``. ``files``
-    that exist as folders are refused too."""
+    that exist as folders are refused too. Every path is checked first, before anything is made
+    (:func:`bmfcp.boundary.output_paths.check_writable`: not in /proc or /sys, not under a file)."""
+    from bmfcp.boundary.output_paths import check_writable
+    check_writable(out, field=field, kind="folder")
+    for f in files:
+        check_writable(f, field=field, kind="file")
     out = Path(out)
     folders = [out] + sorted({Path(f).parent for f in files} - {out})
     for d in folders:
@@ -65,12 +70,12 @@ def prepare_out_dir(out, *, field="--out", files=()):
 
 
 def check_out_file(path, *, field="-o/--output"):
-    """The same for one output file: its folder created and test-written, the path not a folder."""
-    p = Path(path)
-    if not str(path).strip():
-        raise InputError("empty output path", field=field, value=str(path))
-    if p.is_dir():
-        raise InputError("is a folder, not a file", file=str(p), field=field, value=str(path))
+    """The same for one output file: checked (:func:`bmfcp.boundary.output_paths.check_writable`),
+    then its folder created and test-written."""
+    from bmfcp.boundary.output_paths import check_writable
+    p = check_writable(path, field=field, kind="file")
+    if str(p) == os.devnull:
+        return p
     prepare_out_dir(p.parent if str(p.parent) else Path("."), field=field)
     return p
 

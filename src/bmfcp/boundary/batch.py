@@ -653,7 +653,8 @@ _CONST = re.compile(rf"^\s*([A-Za-z_][\w.\[\]]*)\s*=\s*({_NUM})\s*$")
 _RUN = re.compile(r"^\s*([A-Za-z_][\w.\[\]]*)\s*=\s*run\s*$")
 DISPERSE_FORMS = ("NAME=normal(MEAN,STD) (STD >= 0), NAME=uniform(LO,HI) (LO <= HI), NAME=VALUE or NAME=run "
                   "(the run's index k: turbulence_seed=run)")
-#: the largest --seed: it is kept as a 64-bit integer attribute of the netCDF file
+#: the largest --seed (numpy's SeedSequence takes any whole number >= 0; 2^63 - 1 is the largest
+#: a campaign manifest's JSON and every reader's 64-bit integer hold); batch.nc keeps it as text
 MAX_SEED = 2**63 - 1
 
 
@@ -989,7 +990,20 @@ def check_batch_arguments(args):
         raise InputError("must be a whole number >= 1", field="--chunk", value=args.chunk)
     if not 0 <= args.seed <= MAX_SEED:
         raise InputError("out of range", field="--seed", value=args.seed, allowed=f"0 .. {MAX_SEED} (2^63 - 1)")
+    from bmfcp.boundary.campaign import check_connect_timeout
+    check_connect_timeout(getattr(args, "connect_timeout", 10.0))
+    if getattr(args, "format", "netcdf") == "parquet":
+        check_parquet_writer()
     return [parse_dispersion(s) for s in args.disperse]
+
+
+def check_parquet_writer():
+    """``--format parquet`` needs a Parquet engine of pandas (pyarrow or fastparquet; not a core
+    dependency): refused before the runs, not after them."""
+    import importlib.util
+    if not any(importlib.util.find_spec(m) is not None for m in ("pyarrow", "fastparquet")):
+        raise InputError("writing Parquet needs pyarrow (pip install pyarrow)", field="--format", value="parquet",
+                         allowed="netcdf (the default), or parquet with pyarrow installed")
 
 
 def parse_overrides(texts) -> tuple:
@@ -1103,13 +1117,20 @@ def write_dataset(ds, out_dir: Path, fmt="netcdf") -> Path:
         return path
     path = out_dir / "batch.nc"
     fds = file_dataset(ds)
+    # the seed as decimal text: the writer of the core dependencies is scipy's netCDF3, whose
+    # attributes have no 64-bit integer (netCDF3 classic: 32-bit at most; NC_INT64 is netCDF-4 /
+    # CDF-5 only), so a seed above 2^31 - 1 failed after the runs; text is the same in every writer
+    if "seed" in fds.attrs:
+        fds.attrs["seed"] = str(int(fds.attrs["seed"]))
+    errors = []
     for engine in ("netcdf4", "h5netcdf", "scipy"):
         try:
             fds.to_netcdf(path, engine=engine)
             return path
-        except (ValueError, ImportError, ModuleNotFoundError):
+        except (ValueError, ImportError, ModuleNotFoundError) as e:
+            errors.append(f"{engine}: {e}")
             continue
-    raise RuntimeError("no netCDF writer available (install netCDF4, h5netcdf or scipy)")
+    raise RuntimeError("no netCDF writer could write batch.nc (" + "; ".join(errors) + ")")
 
 
 def data_range_records(ds) -> list:

@@ -51,6 +51,13 @@ IDENTITY = ("format", "scenario_sha256", "aircraft", "aircraft_sha256", "overrid
 _IDENTITY_DEFAULTS = {"overrides": []}
 #: Dask retries of a task that raised (a worker that died is rescheduled by the scheduler itself)
 RETRIES = 2
+#: the longest --connect-timeout [s]: an hour, ample for a scheduler still starting (a cluster's
+#: job queue); a longer wait for an address that does not answer is a hang, not a campaign
+MAX_CONNECT_TIMEOUT_S = 3600.0
+#: the most chunks of a campaign: each has up to four small files in DIR/chunks/ (marker, summary
+#: rows, attempts), and the client lists them (--status, --resume); a million chunks of the default
+#: 128 runs is 128 million runs
+MAX_CHUNKS = 1_000_000
 
 
 # ----------------------------------------------------------------------------------------------
@@ -188,7 +195,96 @@ def read_manifest(root, field="--resume") -> dict:
     if not isinstance(m, dict) or m.get("kind") != KIND or m.get("format") != FORMAT:
         raise InputError("not a bmfcp campaign manifest (or of another format)", file=str(lay.manifest),
                          field=field, value=str(root), allowed=allowed + f", format {FORMAT}")
+    return check_manifest(m, lay.manifest, field)
+
+
+def _is_int(v) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v)
+
+
+def _is_sha256(v) -> bool:
+    return isinstance(v, str) and len(v) == 64 and all(c in "0123456789abcdef" for c in v)
+
+
+def _is_texts(v) -> bool:
+    return isinstance(v, list) and all(isinstance(x, str) for x in v)
+
+
+def check_manifest(m: dict, path, option="--resume") -> dict:
+    """Every field of a campaign manifest (``DIR/campaign.json``, as :func:`new_manifest` writes
+    it) checked as any input file is: present, of its type and within its range; an InputError
+    naming the file and the field otherwise (a folder edited by hand, or a file cut short).
+    ``option``: the option that named the folder (for the message). Returns ``m``."""
+    from bmfcp.boundary.batch import MAX_SEED
+
+    def bad(key, what, allowed=None, missing=False):
+        raise InputError(f"{'missing' if missing else what} (the campaign manifest {option} read)", file=str(path),
+                         field=key, value=None if missing else m.get(key), allowed=allowed or what)
+
+    required = {
+        "scenario": (lambda v: isinstance(v, str) and v != "", "the scenario's name (text)"),
+        "scenario_file": (lambda v: isinstance(v, str) and v.strip() != "", "the scenario file's path (text)"),
+        "scenario_sha256": (_is_sha256, "the scenario file's SHA-256 (64 lower-case hex digits)"),
+        "aircraft": (lambda v: isinstance(v, str) and v != "", "the scenario's aircraft (text)"),
+        "aircraft_sha256": (lambda v: v is None or _is_sha256(v), "null or an aircraft file's SHA-256"),
+        "runs": (lambda v: _is_int(v) and v >= 1, "a whole number of runs >= 1"),
+        "seed": (lambda v: _is_int(v) and 0 <= v <= MAX_SEED, f"a whole number 0 .. {MAX_SEED}"),
+        "dispersions": (lambda v: isinstance(v, list), "a list of [name, kind, a, b]"),
+        "disperse": (_is_texts, "a list of the --disperse texts"),
+        "chunk_size": (lambda v: _is_int(v) and v >= 1, "a whole number of runs per chunk >= 1"),
+        "n_chunks": (_is_int, "a whole number of chunks"),
+        "bmfcp_version": (lambda v: isinstance(v, str), "text"),
+        "jax_version": (lambda v: isinstance(v, str), "text"),
+        "numpy_version": (lambda v: isinstance(v, str), "text"),
+    }
+    optional = {
+        "overrides": (_is_texts, "a list of --set PATH=VALUE texts"),
+        "plots": (_is_texts, "a list of channel names"),
+        "created_utc": (lambda v: isinstance(v, str), "text"),
+        "inputs_sha256": (lambda v: v is None or _is_sha256(v), "the trimmed initial state's SHA-256"),
+    }
+    for key, (ok, what) in required.items():
+        if key not in m:
+            bad(key, what, missing=True)
+        if not ok(m[key]):
+            bad(key, f"not {what}")
+    for key, (ok, what) in optional.items():
+        if key in m and not ok(m[key]):
+            bad(key, f"not {what}")
+    runs, chunk = m["runs"], m["chunk_size"]
+    if chunk > runs:
+        bad("chunk_size", "more runs per chunk than the campaign has", allowed=f"1 .. runs ({runs})")
+    n_chunks = -(-runs // chunk)
+    if m["n_chunks"] != n_chunks:
+        bad("n_chunks", "not the number of chunks of its runs", allowed=f"ceil(runs / chunk_size) = {n_chunks}")
+    if n_chunks > MAX_CHUNKS:
+        bad("n_chunks", "too many chunks", allowed=f"at most {MAX_CHUNKS}")
+    kinds = ("normal", "uniform", "constant", "run")
+    for i, d in enumerate(m["dispersions"]):
+        key = f"dispersions[{i}]"
+        if not (isinstance(d, list) and len(d) == 4 and isinstance(d[0], str) and d[0] != "" and d[1] in kinds
+                and _is_number(d[2]) and _is_number(d[3])):
+            raise InputError(f"not a dispersion (the campaign manifest {option} read)", file=str(path), field=key,
+                             value=d, allowed=f"[name, kind ({', '.join(kinds)}), a, b] with finite numbers a, b")
+        if (d[1] == "normal" and d[3] < 0) or (d[1] == "uniform" and d[3] < d[2]):
+            raise InputError(f"a normal's standard deviation < 0 or a uniform's bounds reversed (the campaign manifest "
+                             f"{option} read)", file=str(path), field=key, value=d,
+                             allowed="normal: b >= 0; uniform: a <= b")
+    if len(m["disperse"]) != len(m["dispersions"]):
+        bad("disperse", "not one text per dispersion", allowed=f"{len(m['dispersions'])} texts, as dispersions")
     return m
+
+
+def check_connect_timeout(value, field="--connect-timeout") -> float:
+    """The seconds to wait for a Dask scheduler: finite, > 0, at most :data:`MAX_CONNECT_TIMEOUT_S`."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0.0 < value <= MAX_CONNECT_TIMEOUT_S:
+        raise InputError("out of range", field=field, value=value,
+                         allowed=f"> 0 and <= {MAX_CONNECT_TIMEOUT_S:g} s (an hour)")
+    return float(value)
 
 
 def _versions() -> dict:
@@ -857,8 +953,7 @@ def run_campaign_args(args, progress=print) -> int:
     if args.format != "netcdf":
         raise InputError("a campaign writes a Zarr store (DIR/batch.zarr)", field="--format", value=args.format,
                          allowed="netcdf (the default; without --workers/--scheduler) or no --format")
-    if not args.connect_timeout > 0:
-        raise InputError("must be > 0", field="--connect-timeout", value=args.connect_timeout)
+    check_connect_timeout(args.connect_timeout)
     if args.resume is not None:
         for k, v in (("SCENARIO", args.scenario), ("--runs", args.runs), ("--chunk", args.chunk),
                      ("--out", args.out)):
@@ -874,6 +969,8 @@ def run_campaign_args(args, progress=print) -> int:
                              allowed="--resume DIR [--workers K | --scheduler ADDRESS]")
         out = Path(args.resume)
         manifest = read_manifest(out)
+        from bmfcp.boundary.output_paths import check_writable
+        check_writable(out, field="--resume", kind="folder", what="the campaign folder")
         overrides = list(manifest.get("overrides", []))
         sc = load_batch_scenario(manifest["scenario_file"], parse_overrides(overrides))
         if _sha256(sc.file) != manifest["scenario_sha256"]:
@@ -895,6 +992,11 @@ def run_campaign_args(args, progress=print) -> int:
         out = Path(args.out or Path("out") / f"{sc.name}-batch")
         runs, seed = args.runs, args.seed
         chunk = min(args.chunk or DEFAULT_CHUNK, runs)
+        if -(-runs // chunk) > MAX_CHUNKS:
+            raise InputError("too many chunks", field="--runs/--chunk", value=f"{runs} runs in chunks of {chunk}",
+                             allowed=f"at most {MAX_CHUNKS} chunks (a larger --chunk)")
+        from bmfcp.boundary.output_paths import check_writable
+        check_writable(out, field="--out", kind="folder", what="the campaign folder")   # (before any connection)
         manifest = new_manifest(sc, disp, args.disperse, runs, seed, chunk, overrides)
         _check_new_dir(out, manifest)
     lay = Layout(out)

@@ -32,6 +32,14 @@ import numpy as np
 from bmfcp.params.errors import InputError
 
 
+#: the scales of the nominal design a study may try: an order of magnitude either way. Beyond it the
+#: design is another aircraft, which the scaled model (the same hull, propellers and drag polar)
+#: does not describe; a scale of 1e300 is a typo (it overflowed and left every lift-off time NaN)
+MIN_SCALE, MAX_SCALE = 0.1, 10.0
+#: the most points along one axis of the grid (N)
+MAX_POINTS = 64
+
+
 def _grid(text: str, flag: str) -> np.ndarray:
     try:
         lo, hi, n = text.split(":")
@@ -39,8 +47,10 @@ def _grid(text: str, flag: str) -> np.ndarray:
     except ValueError:
         raise InputError("expected LO:HI:N (scales, N points)", field=flag, value=text,
                          allowed="e.g. 0.8:2.4:9") from None
-    if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 < lo < hi and 2 <= n <= 64):
-        raise InputError("scales must be 0 < LO < HI with 2 <= N <= 64", field=flag, value=text)
+    if not (math.isfinite(lo) and math.isfinite(hi) and MIN_SCALE <= lo < hi <= MAX_SCALE and 2 <= n <= MAX_POINTS):
+        raise InputError("out of range", field=flag, value=text,
+                         allowed=f"LO:HI:N with {MIN_SCALE:g} <= LO < HI <= {MAX_SCALE:g} (scales of the nominal "
+                                 f"design, an order of magnitude either way) and 2 <= N <= {MAX_POINTS}")
     return np.linspace(lo, hi, n)
 
 
@@ -193,7 +203,7 @@ def _write(out: Path, study: dict, pw, ws, T, target_s, nominal):
     Tm = np.ma.masked_invalid(T)
     cs = ax.contourf(pw, ws, Tm, levels=14, cmap="viridis_r")
     fig.colorbar(cs, ax=ax, label="lift-off time [s]")
-    if np.nanmin(T) <= target_s <= np.nanmax(T):
+    if np.isfinite(T).any() and np.nanmin(T) <= target_s <= np.nanmax(T):    # (no All-NaN warning)
         c = ax.contour(pw, ws, Tm, levels=[target_s], colors="white", linewidths=2.0)
         ax.clabel(c, fmt=lambda v: f"{v:g} s (target)", fontsize=8)
     failed = np.array([r["initial_condition_failed"] is not None for r in study["runs"]]).reshape(T.shape)
@@ -222,9 +232,13 @@ def _write(out: Path, study: dict, pw, ws, T, target_s, nominal):
 
 def configure_parser(p: argparse.ArgumentParser):
     p.add_argument("scenario", help="a water take-off scenario (built-in name or TOML), e.g. seaplane-takeoff")
-    p.add_argument("--power-scale", default="0.8:2.4:9", help="installed power scales LO:HI:N (default 0.8:2.4:9)")
-    p.add_argument("--wing-area-scale", default="0.6:1.4:5", help="wing area scales LO:HI:N (default 0.6:1.4:5)")
-    p.add_argument("--target-s", type=float, default=15.0, help="the lift-off time to meet [s] (the paper's: 15)")
+    p.add_argument("--power-scale", default="0.8:2.4:9",
+                   help=f"installed power scales LO:HI:N (default 0.8:2.4:9; {MIN_SCALE:g} <= LO < HI <= "
+                        f"{MAX_SCALE:g}, 2 <= N <= {MAX_POINTS})")
+    p.add_argument("--wing-area-scale", default="0.6:1.4:5", help="wing area scales LO:HI:N (default 0.6:1.4:5; "
+                                                                    "the same limits)")
+    p.add_argument("--target-s", type=float, default=15.0,
+                   help="the lift-off time to meet [s] (the paper's: 15; at most the scenario's duration)")
     p.add_argument("--out", default=None, help="output folder (default out/<scenario>-study)")
 
 
@@ -235,6 +249,10 @@ def study_main(args) -> int:
     if not (math.isfinite(args.target_s) and args.target_s > 0.0):
         raise InputError("must be a positive time", field="--target-s", value=args.target_s)
     sc = load_scenario(args.scenario)
+    if args.target_s > sc.duration:
+        raise InputError("the target lift-off time is longer than the scenario's run: no design can meet it "
+                         "within the run", field="--target-s", value=args.target_s,
+                         allowed=f"> 0 and <= the scenario's duration_s ({sc.duration:g} s, {sc.file})")
     out = Path(args.out or Path("out") / f"{sc.name}-study")
     prepare_out_dir(out, field="--out", files=(out / "study.csv", out / "study.json"))
     study = run_study(args.scenario, pw, sa, target_s=args.target_s, out_dir=out)

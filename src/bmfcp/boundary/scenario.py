@@ -102,6 +102,11 @@ MAX_WIND_MPS = 200.0
 #: the most integration steps of a run: 2^53, where float64 stops counting whole numbers exactly
 #: (at about 1.5 us per RK4 step of the F-16 that is four centuries of computing)
 MAX_STEPS = 2.0 ** 53
+#: the longest run [s]: ten hours (a long endurance mission; a longer study is several runs)
+MAX_DURATION_S = 36000.0
+#: the longest integration step [s]: RK4 on these aircraft models is unstable far below it (the
+#: short-period and roll modes, |lambda| of 1-10 rad/s, need |lambda| dt < 2.8); a longer step is a typo
+MAX_DT_S = 1.0
 
 
 def list_builtin() -> list[str]:
@@ -204,8 +209,8 @@ def load_scenario(name_or_path, overrides=()) -> Scenario:
     if not ac.strip() or Path(ac).is_dir():
         raise InputError("empty or a directory" if ac.strip() else "must not be empty", file=f, field="aircraft",
                          value=ac, allowed="a built-in aircraft name or a path to an aircraft .toml file")
-    duration = t.number("duration_s", min_exclusive=0.0, max=36000.0)
-    dt = t.number("dt_s", min_exclusive=0.0, max=1.0)
+    duration = t.number("duration_s", min_exclusive=0.0, max=MAX_DURATION_S)
+    dt = t.number("dt_s", min_exclusive=0.0, max=MAX_DT_S)
     if dt > duration:
         raise InputError("the integration step is longer than the run", file=f, field="dt_s", value=dt,
                          allowed=f"<= duration_s ({duration:g} s)")

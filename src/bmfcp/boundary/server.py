@@ -46,9 +46,20 @@ from bmfcp.boundary.cli import _SERVED as SERVED  # noqa: E402  (the cli names t
 _IMPORT_ENV_PREFIXES = ("JAX_", "XLA_", "BMFCP_", "PYTHON", "TF_", "OMP_", "OPENBLAS_", "MKL_", "NUMPY_",
                         "LD_", "CUDA_", "TPU_")
 _MAX_HEADER = 16 * 1024 * 1024
+#: the longest --idle-minutes: a week (a server idle longer holds its memory for nothing)
+MAX_IDLE_MINUTES = 7 * 24 * 60.0
 #: Unix sockets, descriptor passing and fork (Linux, tested; not Windows)
 _SUPPORTED = hasattr(socket, "AF_UNIX") and hasattr(socket, "send_fds") and hasattr(os, "fork")
 _ROOT = Path(__file__).resolve().parents[1]          # the bmfcp package
+
+
+def default_socket_path() -> Path:
+    """The documented default socket: ``$XDG_RUNTIME_DIR/bmfcp-server.sock`` (a folder the
+    system made private to the user), else ``~/.cache/bmfcp/server.sock``."""
+    run_dir = os.environ.get("XDG_RUNTIME_DIR")
+    if run_dir and os.path.isdir(run_dir):
+        return Path(run_dir) / "bmfcp-server.sock"
+    return Path.home() / ".cache" / "bmfcp" / "server.sock"
 
 
 def socket_path() -> Path | None:
@@ -58,10 +69,64 @@ def socket_path() -> Path | None:
         return None
     if env:
         return Path(env)
-    run_dir = os.environ.get("XDG_RUNTIME_DIR")
-    if run_dir and os.path.isdir(run_dir):
-        return Path(run_dir) / "bmfcp-server.sock"
-    return Path.home() / ".cache" / "bmfcp" / "server.sock"
+    return default_socket_path()
+
+
+def check_socket_path(path, field="--socket") -> bool:
+    """Check, before anything is imported or made, the path a server is to listen on; an
+    InputError naming ``field`` otherwise. Returns whether the socket's folder is to be created
+    (the default's only). The server creates the socket and nothing else:
+
+    * something already at ``path`` must be a socket of this user's (a stale one, left by a
+      server that died, is replaced; one a server listens on is refused by :func:`serve`);
+      a file, a folder or a link there is never touched;
+    * the folder must exist, be this user's and private (no access for the group or others,
+      mode 0700), so no one else can reach or replace the socket; only the documented default
+      folder (:func:`default_socket_path`) may be missing, and is then made, mode 0700."""
+    import stat
+    from bmfcp.params.errors import InputError
+    text = os.fspath(path)
+    allowed = ("a socket path in a folder of yours that exists and is private (mode 0700), or the default "
+               f"({default_socket_path()}); at it nothing, or a stale socket of yours")
+    if not text.strip() or "\0" in text:
+        raise InputError("not a socket path", field=field, value=text, allowed=allowed)
+    p = Path(os.path.abspath(text))
+    if len(os.fsencode(str(p))) > 100:
+        raise InputError("socket path too long for a Unix socket", field=field, value=text,
+                         allowed="a path of at most 100 bytes")
+    try:
+        st = os.lstat(p)
+    except FileNotFoundError:
+        st = None
+    except OSError as e:                      # e.g. a path under a file (ENOTDIR)
+        raise InputError(f"cannot use the path: {e.strerror or e}", field=field, value=text, allowed=allowed) from None
+    if st is not None:
+        if not stat.S_ISSOCK(st.st_mode):
+            kind = "a folder" if stat.S_ISDIR(st.st_mode) else "a link" if stat.S_ISLNK(st.st_mode) else "a file"
+            raise InputError(f"{kind} is there, not a socket: bmfcp serve replaces only a stale socket of its own, "
+                             "and never removes anything else", field=field, value=text, allowed=allowed)
+        if st.st_uid != os.getuid():
+            raise InputError("a socket of another user is there", field=field, value=text, allowed=allowed)
+    default = Path(os.path.abspath(default_socket_path()))
+    folder = p.parent
+    try:
+        fst = os.stat(folder)
+    except FileNotFoundError:
+        if p == default:
+            return True
+        raise InputError("its folder does not exist (bmfcp serve makes no folder but the default's)", field=field,
+                         value=text, allowed=allowed) from None
+    except OSError as e:
+        raise InputError(f"cannot use its folder: {e.strerror or e}", field=field, value=text, allowed=allowed) from None
+    if not stat.S_ISDIR(fst.st_mode):
+        raise InputError(f"its folder {folder} is not a folder", field=field, value=text, allowed=allowed)
+    if p == default:
+        return False
+    if fst.st_uid != os.getuid() or fst.st_mode & 0o077:
+        raise InputError(f"its folder {folder} is not private to you (mode {stat.S_IMODE(fst.st_mode):04o}, owner uid "
+                         f"{fst.st_uid}): others could reach or replace the socket", field=field, value=text,
+                         allowed=allowed)
+    return False
 
 
 def caller_fingerprint(env) -> str:
@@ -282,23 +347,31 @@ def _child(listener, wake_r, wake_w, conn, request, fds, others=(), mask=None):
         os._exit(code if isinstance(code, int) else 1)
 
 
-def serve(path: Path, idle_s: float = 1800.0, log=print) -> int:
+def serve(path: Path, idle_s: float = 1800.0, log=print, field="--socket") -> int:
     """Import bmfcp, listen on ``path`` and fork a child per command until ``idle_s`` pass
-    without one, the code on disk changes, or SIGTERM / SIGINT. Returns the exit status."""
+    without one, the code on disk changes, or SIGTERM / SIGINT. Returns the exit status. The
+    path is checked first (:func:`check_socket_path`: an InputError naming ``field``)."""
     import select
+    import stat
     import time
     if not _SUPPORTED:
         raise ServerError("this system has no Unix sockets with descriptor passing, or no fork")
+    path = Path(path)
+    make_folder = check_socket_path(path, field)
     caller = caller_fingerprint(os.environ)
     if _listening(path):
         raise ServerError(f"a server is already listening on {path}")
     _import_warm_modules()
     snapshot = imported_files()
-    path.parent.mkdir(parents=True, exist_ok=True, mode=0o700)
+    if make_folder:                      # the default folder only, private
+        path.parent.mkdir(parents=True, exist_ok=True, mode=0o700)
+        os.chmod(path.parent, 0o700)
     if _listening(path):                 # (one that started while this one imported)
         raise ServerError(f"a server is already listening on {path}")
     try:
-        path.unlink()                    # a socket file left by a server that died
+        st = os.lstat(path)
+        if stat.S_ISSOCK(st.st_mode) and st.st_uid == os.getuid():
+            path.unlink()                # a socket file left by a server that died: ours, not listening
     except FileNotFoundError:
         pass
     listener = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
@@ -479,12 +552,16 @@ def spawn(path, log, *, idle_minutes: float = 30.0, env=None, cwd=None, timeout_
 def main_serve(args) -> int:
     """``bmfcp serve [--socket PATH] [--idle-minutes M] [--stop | --status]``."""
     from bmfcp.params.errors import InputError
+    if args.socket is not None and not str(args.socket).strip():
+        raise InputError("empty: no path", field="--socket", value=args.socket,
+                         allowed="a socket path (or leave the option out: the default)")
     path = Path(args.socket) if args.socket else socket_path()
     if path is None:
         raise InputError("no socket: BMFCP_SERVER is off", field="BMFCP_SERVER", value="off",
                          allowed="unset (the default socket), or a socket path")
+    field = "--socket" if args.socket else SOCKET_ENV if os.environ.get(SOCKET_ENV, "").strip() else "the default socket"
     if len(os.fsencode(str(path))) > 100:
-        raise InputError("socket path too long for a Unix socket", field="--socket", value=str(path),
+        raise InputError("socket path too long for a Unix socket", field=field, value=str(path),
                          allowed="a path of at most 100 bytes")
     if args.stop:
         if request_stop(path):
@@ -496,10 +573,12 @@ def main_serve(args) -> int:
         up = _listening(path)
         print(f"bmfcp server on {path}: {'listening' if up else 'not running'}")
         return 0 if up else 1
-    if not (args.idle_minutes > 0 and args.idle_minutes < 1e6):
-        raise InputError("must be > 0", field="--idle-minutes", value=args.idle_minutes, allowed="> 0 minutes")
+    if not (args.idle_minutes > 0 and args.idle_minutes <= MAX_IDLE_MINUTES):
+        raise InputError("out of range", field="--idle-minutes", value=args.idle_minutes,
+                         allowed=f"> 0 and <= {MAX_IDLE_MINUTES:g} minutes (a week)")
+    check_socket_path(path, field)          # before the imports: nothing at the path is touched if refused
     try:
-        return serve(path, idle_s=60.0 * args.idle_minutes)
+        return serve(path, idle_s=60.0 * args.idle_minutes, field=field)
     except ServerError as e:
         print(f"bmfcp: failed: {e}", file=sys.stderr)
         return 1
@@ -515,5 +594,6 @@ def configure_parser(p):
     g.add_argument("--status", action="store_true", help="say whether a server is listening")
 
 
-__all__ = ["forward", "serve", "spawn", "request_stop", "socket_path", "caller_fingerprint", "imported_files", "main_serve",
+__all__ = ["forward", "serve", "spawn", "request_stop", "socket_path", "default_socket_path", "check_socket_path",
+           "caller_fingerprint", "imported_files", "main_serve",
            "SERVED", "SOCKET_ENV"]

@@ -36,6 +36,35 @@ SHIM_SOURCE = Path(__file__).with_name("shim.c")
 TRIM_KEYS = ("speed", "gamma", "altitude", "heading", "throttle")
 
 
+#: the Co-Simulation RK4 step [s]: at most a scenario's dt_s limit (1 s: beyond the RK4 stability
+#: of these models' short-period and roll modes); at least a microsecond: doStep(h) takes
+#: ceil(h / step_size) RK4 steps, 10^4 for a 10 ms communication step at 1 us, and no rigid-body,
+#: actuator or contact dynamics of the models needs a finer step (a 1e-300 s step never returns)
+MIN_STEP_SIZE_S = 1e-6
+#: the DefaultExperiment's stop time [s]: at most a scenario's duration_s limit (ten hours)
+from bmfcp.boundary.scenario import MAX_DT_S as MAX_STEP_SIZE_S, MAX_DURATION_S as MAX_STOP_TIME_S  # noqa: E402
+
+
+def check_experiment(step_size, stop_time, fields=("step_size", "stop_time")):
+    """``step_size`` and ``stop_time`` [s] (None: the default) within their ranges
+    (:data:`MIN_STEP_SIZE_S` .. :data:`MAX_STEP_SIZE_S`, 0 < stop time <= :data:`MAX_STOP_TIME_S`,
+    the step no longer than the stop time); an InputError naming ``fields`` otherwise."""
+    step_range = (f"{MIN_STEP_SIZE_S:g} .. {MAX_STEP_SIZE_S:g} s (at most a scenario's dt_s; doStep(h) takes "
+                  "ceil(h / step) RK4 steps, already 10^4 for a 10 ms communication step at the least)")
+    stop_range = f"> 0 and <= {MAX_STOP_TIME_S:g} s (a scenario's duration_s limit)"
+    for nm, v, ok, allowed in ((fields[0], step_size, lambda x: MIN_STEP_SIZE_S <= x <= MAX_STEP_SIZE_S, step_range),
+                               (fields[1], stop_time, lambda x: 0.0 < x <= MAX_STOP_TIME_S, stop_range)):
+        if v is None:
+            continue
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise InputError("must be a finite number of seconds", field=nm, value=v, allowed=allowed)
+        if not ok(v):
+            raise InputError("out of range", field=nm, value=v, allowed=allowed)
+    if step_size is not None and stop_time is not None and step_size > stop_time:
+        raise InputError("the step is longer than the experiment", field=fields[0], value=step_size,
+                         allowed=f"<= {fields[1]} ({stop_time:g} s)")
+
+
 class FmuBuildError(RuntimeError):
     """The FMU could not be built (no C compiler, no Python headers, unsupported platform)."""
 
@@ -106,8 +135,9 @@ def _c_string(s: str) -> str:
     return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
-def compile_shim(out_so: Path, fmi_version: str, py: dict, cc: str | None = None) -> list[str]:
-    """Compile ``shim.c`` into ``out_so``; returns the command line."""
+def check_build_tools(py: dict, cc: str | None = None) -> tuple[str, Path]:
+    """(the C compiler's path, the Python headers' folder), or :class:`FmuBuildError` (exit 1)
+    when one is missing: checked before the trim, so that a build cannot fail after it for that."""
     cc = cc or os.environ.get("CC") or "gcc"
     exe = shutil.which(cc)
     if exe is None:
@@ -116,6 +146,12 @@ def compile_shim(out_so: Path, fmi_version: str, py: dict, cc: str | None = None
     inc = Path(py["include"])
     if not (inc / "Python.h").is_file():
         raise FmuBuildError(f"Python headers not found in {inc} (install the python3-dev package of this Python)")
+    return exe, inc
+
+
+def compile_shim(out_so: Path, fmi_version: str, py: dict, cc: str | None = None) -> list[str]:
+    """Compile ``shim.c`` into ``out_so``; returns the command line."""
+    exe, inc = check_build_tools(py, cc)
     cmd = [exe, "-shared", "-fPIC", "-O2", "-fvisibility=hidden", "-Wno-format-truncation",
            f"-DBMFCP_FMI={fmi_version[0]}", f"-DBMFCP_LIBPYTHON={_c_string(py['libpython'])}",
            f"-DBMFCP_PYTHON_EXE={_c_string(py['executable'])}", f"-I{inc}", str(SHIM_SOURCE), "-o", str(out_so),
@@ -277,20 +313,21 @@ def export_fmu(aircraft_name_or_path, out_path, *, scenario=None, fmi_version="3
     out = Path(out_path)
     if out.suffix != ".fmu":
         raise InputError("the FMU file name must end with .fmu", field="out_path", value=str(out))
-    for nm, v in (("step_size", step_size), ("stop_time", stop_time)):
-        if v is not None and not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-            raise InputError("must be a positive finite number of seconds", field=nm, value=v)
+    check_experiment(step_size, stop_time)
     if model_identifier is not None and identifier(model_identifier) != model_identifier:
         raise InputError("must be a C identifier", field="model_identifier", value=model_identifier)
+    plat = platform_folder(fmi_version)             # what the build needs, before the trim
+    py = python_info()
+    check_build_tools(py, cc)
 
     ref, aircraft, c0, u0, wind0, info, sc = _initial(aircraft_name_or_path, scenario, trim)
     if step_size is None:
         step_size = float(sc.dt) if sc is not None else 0.01
     if stop_time is None:
         stop_time = float(sc.duration) if sc is not None else 30.0
+    check_experiment(step_size, stop_time, fields=("step_size (or the scenario's dt_s)",
+                                                   "stop_time (or the scenario's duration_s)"))
     mid = model_identifier or identifier(f"bmfcp_{aircraft.name}")
-    plat = platform_folder(fmi_version)
-    py = python_info()
     out_names = output_channels(aircraft)
     vs = build_variables(aircraft, c0, u0, wind0, step_size, out_names)
     token = "{" + str(uuid.uuid4()) + "}"
@@ -344,8 +381,10 @@ def add_export_fmu_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentPar
     p.add_argument("--altitude-m", type=float, default=0.0)
     p.add_argument("--heading-deg", type=float, default=0.0)
     p.add_argument("--throttle", type=float, default=None, help="hold this throttle (0..1) and solve gamma")
-    p.add_argument("--step-size-s", type=float, default=None, help="Co-Simulation RK4 step (default 0.01 s)")
-    p.add_argument("--stop-time-s", type=float, default=None, help="DefaultExperiment stop time")
+    p.add_argument("--step-size-s", type=float, default=None,
+                   help=f"Co-Simulation RK4 step (default 0.01 s; {MIN_STEP_SIZE_S:g} .. {MAX_STEP_SIZE_S:g} s)")
+    p.add_argument("--stop-time-s", type=float, default=None,
+                   help=f"DefaultExperiment stop time (> 0, <= {MAX_STOP_TIME_S:g} s)")
     p.add_argument("-o", "--output", required=True, help="the .fmu file to write")
     return p
 
@@ -361,6 +400,9 @@ def run_export_fmu(args, print_fn=print) -> int:
         v = getattr(args, flag)
         if v is not None and not math.isfinite(v):
             raise InputError("must be a finite number", field="--" + flag.replace("_", "-"), value=v)
+    check_experiment(args.step_size_s, args.stop_time_s, fields=("--step-size-s", "--stop-time-s"))
+    if Path(args.output).suffix != ".fmu":
+        raise InputError("the FMU file name must end with .fmu", field="-o/--output", value=args.output)
     trim = None
     if args.scenario is None:
         if args.aircraft is None:

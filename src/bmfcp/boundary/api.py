@@ -4,6 +4,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -15,8 +16,10 @@ from bmfcp.motion.inputs import ControlSchedule, Controller, Hold, Signal, Sum
 from bmfcp.motion.integrate import output_grid, Event, run_fixed_step_cached
 from bmfcp.motion.trim import TrimError, TrimPoint
 from bmfcp.motion.trim import trim as _trim
-from bmfcp.motion.trim import trim_at_rest
+from bmfcp.motion.trim import trim_at_rest as _trim_at_rest
 from bmfcp.params.aircraft_file import list_builtin, load_spec
+from bmfcp.params.arguments import (check_array, check_callable, check_flag, check_instance, check_mapping,
+                                    check_number, check_sequence, shown)
 from bmfcp.params.errors import InputError
 from bmfcp.boundary.assembly import load_aircraft, set_cg_mac  # noqa: F401 (part of the API)
 from bmfcp.boundary.results import SimulationResult
@@ -182,9 +185,9 @@ def check_wind_vector(w, *, file=None, field="wind"):
     """Three finite numbers (north, east, down) [m/s] within :data:`MAX_WIND_MPS`, as an array."""
     try:
         w = np.asarray(w, dtype=float)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise InputError("wind must be three numbers (north, east, down) m/s", file=file, field=field,
-                         value=w) from None
+                         value=shown(w)) from None
     if w.shape[-1:] != (3,) or not np.all(np.isfinite(w)):
         raise InputError("wind must be three finite numbers (north, east, down) m/s", file=file, field=field,
                          value=w.tolist())
@@ -201,9 +204,181 @@ def check_initial_altitude(aircraft: Aircraft, c0, *, file=None, field="initial"
     check_altitude(aircraft, float(-np.asarray(c0)[2]), field=field + " (altitude)", file=file)
 
 
+# ----------------------------------------------------------------------------------------------
+# the arguments' form (types, lengths, names, finite numbers), checked at each function's entry
+# with the helpers of bmfcp.params.arguments; the values' ranges are the trim's and the run's checks
+# ----------------------------------------------------------------------------------------------
+
+AIRCRAFT_ALLOWED = "an Aircraft from bmfcp.load_aircraft"
+
+#: the keyword arguments of :func:`trim` besides speed, gamma, altitude, heading and throttle
+TRIM_OPTIONS = ("turn_rate", "bank", "pitch_rate", "hold", "initial_guess", "tol", "check_limits")
+
+
+def check_aircraft(aircraft, field="aircraft") -> Aircraft:
+    return check_instance(field, aircraft, Aircraft, AIRCRAFT_ALLOWED)
+
+
+def _check_trim_point(aircraft: Aircraft, tp: TrimPoint, field: str):
+    """The state and controls of TrimPoint ``tp`` have the aircraft's lengths (a trim point of
+    another aircraft has not)."""
+    for nm, n in (("state", aircraft.n_states), ("controls", aircraft.n_controls)):
+        check_array(f"{field}.{nm}", getattr(tp, nm), shapes=((n,),), finite=False,
+                    allowed=f"{n} numbers: a trim point of {aircraft.name} (this one is of {tp.aircraft})")
+
+
+def check_signal(s, field: str):
+    """A :class:`Signal` whose value at a time is one number: its call traced once for its
+    shape (``jax.eval_shape``, nothing computed); a signal that fails there is an InputError."""
+    try:
+        out = jax.eval_shape(s, jnp.asarray(0.0))
+    except InputError:
+        raise
+    except Exception as e:          # noqa: BLE001 - a user's Signal: whatever it raises is its input's fault
+        raise InputError(f"the signal cannot be evaluated at a time: {type(e).__name__}: {e}", field=field,
+                         value=shown(s), allowed="a Signal whose value at a time t [s] is one number") from None
+    if getattr(out, "shape", None) != ():
+        raise InputError("a signal's value at a time must be one number", field=field,
+                         value=getattr(out, "shape", type(out).__name__),
+                         allowed="a Signal whose arrays are single numbers (shape ())")
+
+
+def check_inputs(aircraft: Aircraft, inputs, field="inputs"):
+    """The ``inputs`` of a run (:func:`make_schedule`): None; a :class:`ControlSchedule` of one
+    signal per control; or a dict control name -> Signal, number or None. Returns a dict (a copy,
+    its numbers as floats) or the schedule."""
+    if inputs is None:
+        return None
+    if isinstance(inputs, ControlSchedule):
+        if len(inputs.signals) != aircraft.n_controls:
+            raise InputError("the schedule must have one signal per control", field=f"{field}.signals",
+                             value=len(inputs.signals),
+                             allowed=f"{aircraft.n_controls} ({', '.join(aircraft.control_names)})")
+        for k, sig in enumerate(inputs.signals):
+            check_signal(sig, f"{field}.signals[{k}]")
+        return inputs
+    out = check_mapping(field, inputs, allowed_keys=aircraft.control_names, what="control",
+                        values="Signal or number (SI, rad)")
+    for name, v in out.items():
+        if isinstance(v, Signal):
+            check_signal(v, f"{field}.{name}")
+        elif v is not None:
+            out[name] = check_number(f"{field}.{name}", v, none_ok=True)
+    return out
+
+
+def check_wind_argument(wind, field="wind"):
+    """``wind`` of a run: None, three numbers (north, east, down) [m/s], or a wind model
+    ``wind(t, position_ltp) -> (3,)`` (its call traced once for its shape)."""
+    if wind is None:
+        return None
+    if not callable(wind):
+        return check_wind_vector(wind, field=field)
+    try:
+        out = jax.eval_shape(wind, jnp.asarray(0.0), jnp.zeros(3))
+    except InputError:
+        raise
+    except Exception as e:          # noqa: BLE001 - a user's wind model
+        raise InputError(f"the wind model cannot be called as wind(t, position): {type(e).__name__}: {e}",
+                         field=field, value=shown(wind), allowed="a wind model (t, position_ltp) -> wind_ltp (3,)") from None
+    if getattr(out, "shape", None) != (3,):
+        raise InputError("a wind model must return three numbers (north, east, down)", field=field,
+                         value=getattr(out, "shape", type(out).__name__), allowed="shape (3,)")
+    return wind
+
+
+def check_events_argument(events, field="events") -> tuple:
+    return check_sequence(field, events, Event, "a list of bmfcp.motion.integrate.Event(channel, op, value)")
+
+
+def check_batch_arguments(aircraft, initials, *, inputs=None, params=None, wind=None, controls=None,
+                          controller=None, events=(), keep=None, chunk_size=None, coords=None, devices=None,
+                          shapes_only=False, on_flown=None):
+    """The form of :func:`bmfcp.boundary.batch.simulate_batch`'s arguments (types, lengths,
+    names, finite numbers), checked before anything is assembled or traced."""
+    check_aircraft(aircraft)
+    ns, nc = aircraft.n_states, aircraft.n_controls
+    states = f"{ns} numbers ({', '.join(aircraft.state_names)})"
+    if isinstance(initials, TrimPoint):
+        _check_trim_point(aircraft, initials, "initials")
+    elif isinstance(initials, (list, tuple)) and any(isinstance(x, TrimPoint) for x in initials):
+        for k, tp in enumerate(check_sequence("initials", initials, TrimPoint, "a list of TrimPoints")):
+            _check_trim_point(aircraft, tp, f"initials[{k}]")
+    else:
+        check_array("initials", initials, shapes=((ns,), (None, ns)), finite=False,
+                    allowed=f"a TrimPoint, a list of TrimPoints, or initial states ({ns},) or (N, {ns}): {states}")
+    if controls is not None:
+        check_array("controls", controls, shapes=((nc,), (None, nc)), finite=False,
+                    allowed=f"({nc},) or (N, {nc}) numbers ({', '.join(aircraft.control_names)})")
+    if isinstance(inputs, (list, tuple)):
+        if not inputs:
+            raise InputError("an empty list of inputs", field="inputs", value=inputs,
+                             allowed="None, one dict or ControlSchedule for all runs, or a list of one per run")
+        for k, inp in enumerate(inputs):
+            check_inputs(aircraft, inp, f"inputs[{k}]")
+    else:
+        check_inputs(aircraft, inputs)
+    for name, v in check_mapping("params", params, what="parameter", values="per-run values (N,)").items():
+        check_array(f"params.{name}", v)
+    if isinstance(wind, (list, tuple)) and any(callable(x) for x in wind):
+        for k, w in enumerate(check_sequence("wind", wind, eqx.Module, "a list of N wind models (Equinox modules)")):
+            check_wind_argument(w, f"wind[{k}]")
+    elif wind is not None and not callable(wind):
+        check_array("wind", wind, shapes=((3,), (None, 3)),
+                    allowed="three finite numbers (north, east, down) m/s, an (N, 3) array, a wind model or a "
+                            "list of N wind models")
+    else:
+        check_wind_argument(wind)
+    check_instance("controller", controller, Controller, "a bmfcp.motion.inputs.Controller", none_ok=True)
+    check_events_argument(events)
+    if keep is not None and not isinstance(keep, str):
+        check_sequence("keep", keep, str, "an output channel name or a list of them")
+    check_number("chunk_size", chunk_size, integer=True, minimum=1, none_ok=True)
+    for name, v in check_mapping("coords", coords, what="coordinate", values="per-run values (N,)").items():
+        try:
+            ndim = np.ndim(v)
+        except Exception:          # noqa: BLE001 - ragged lists
+            ndim = None
+        if ndim != 1:
+            raise InputError("a coordinate must be one value per run", field=f"coords.{name}", value=shown(v),
+                             allowed="an array (N,)")
+    if devices is not None:
+        if not check_sequence("devices", devices, jax.Device, "a list of JAX devices (jax.devices())"):
+            raise InputError("no devices", field="devices", value=devices, allowed="a non-empty list of JAX devices")
+    check_flag("shapes_only", shapes_only)
+    check_callable("on_flown", on_flown, "a function called without arguments")
+
+
 def trim(aircraft: Aircraft, speed, gamma=0.0, altitude=0.0, heading=0.0, throttle=None, **kw) -> TrimPoint:
-    """Steady straight flight; see :func:`bmfcp.motion.trim.trim`."""
+    """Steady straight flight; see :func:`bmfcp.motion.trim.trim` (its keyword arguments
+    :data:`TRIM_OPTIONS`). Wrong arguments are an :class:`InputError` naming them."""
+    check_aircraft(aircraft)
+    for k in kw:
+        if k not in TRIM_OPTIONS:
+            raise InputError("trim has no such argument", field=k, value=shown(kw[k]),
+                             allowed="speed, gamma, altitude, heading, throttle, " + ", ".join(TRIM_OPTIONS))
+    if "tol" in kw:
+        check_number("tol", kw["tol"], positive=True)
+    if kw.get("initial_guess") is not None:
+        check_array("initial_guess", kw["initial_guess"], shapes=((None,),),
+                    allowed="finite numbers: alpha, beta, theta, phi, turn rate, the solved axes, the sub-model states")
+    if "check_limits" in kw:
+        check_flag("check_limits", kw["check_limits"])
     return _trim(aircraft, speed=speed, gamma=gamma, altitude=altitude, heading=heading, throttle=throttle, **kw)
+
+
+def trim_at_rest(aircraft: Aircraft, controls=None, *, heading=0.0, altitude_guess=0.5, theta_guess=0.02,
+                 tol=1e-9) -> TrimPoint:
+    """Static equilibrium at rest; see :func:`bmfcp.motion.trim.trim_at_rest`. Wrong arguments
+    are an :class:`InputError` naming them."""
+    check_aircraft(aircraft)
+    if controls is not None:
+        nc = aircraft.n_controls
+        check_array("controls", controls, shapes=((nc,),),
+                    allowed=f"{nc} finite numbers ({', '.join(aircraft.control_names)}), or None (the defaults)")
+    check_number("tol", tol, positive=True)
+    return _trim_at_rest(aircraft, controls, heading=heading, altitude_guess=altitude_guess,
+                         theta_guess=theta_guess, tol=tol)
 
 
 def _check_finite_controls(aircraft: Aircraft, u, where="controls"):
@@ -224,9 +399,15 @@ def make_schedule(aircraft: Aircraft, base_u, inputs=None) -> ControlSchedule:
     leading run axis (what ``simulate_batch`` maps over); the ``inputs`` are then the same for
     every run.
     """
+    check_aircraft(aircraft)
+    inputs = check_inputs(aircraft, inputs)
     if isinstance(inputs, ControlSchedule):
         return inputs
-    base_u = np.asarray(base_u, dtype=float)
+    nc = aircraft.n_controls
+    base_u = check_array("base_u", base_u, shapes=((nc,), (None, nc)), finite=False,
+                         allowed=f"{nc} numbers ({', '.join(aircraft.control_names)}) or (N, {nc}) for N runs")
+    if base_u.ndim == 2 and base_u.shape[0] == 0:
+        raise InputError("no runs", field="base_u", value=base_u.shape, allowed=f"(N, {nc}) with N >= 1")
     runs = base_u.shape[0] if base_u.ndim == 2 else None
     for row in (base_u if runs else base_u[None]):
         _check_finite_controls(aircraft, row)
@@ -315,20 +496,16 @@ def simulate(aircraft: Aircraft, initial, duration, dt=0.01, inputs=None, wind=N
     stop the run or act on it (set or ramp a control, switch the law of a
     :class:`~bmfcp.motion.inputs.SwitchedController`): see :mod:`bmfcp.motion.events`.
     """
-    if not isinstance(aircraft, Aircraft):
-        raise InputError("not an aircraft", field="aircraft", value=type(aircraft).__name__,
-                         allowed="an Aircraft from bmfcp.load_aircraft")
+    check_aircraft(aircraft)
     duration, dt, output_dt, t0 = check_timing(duration, dt, output_dt, t0)
     allowed_state = f"{aircraft.n_states} finite numbers ({', '.join(aircraft.state_names)})"
     if isinstance(initial, TrimPoint):
+        _check_trim_point(aircraft, initial, "initial")
         c0 = np.asarray(initial.state, dtype=float)
         base_u = initial.controls if controls is None else controls
     else:
-        try:
-            c0 = np.asarray(initial, dtype=float)
-        except (TypeError, ValueError):
-            raise InputError("the initial condition must be a TrimPoint or a state vector", field="initial",
-                             value=type(initial).__name__, allowed=allowed_state) from None
+        c0 = check_array("initial", initial, finite=False, what="a TrimPoint or a state vector",
+                         allowed=f"a TrimPoint, or a state vector of {allowed_state}")
         if controls is None:
             raise InputError("an explicit initial state needs the base controls", field="controls")
         base_u = controls
@@ -338,28 +515,20 @@ def simulate(aircraft: Aircraft, initial, duration, dt=0.01, inputs=None, wind=N
     if not np.all(np.isfinite(c0)):
         raise InputError("initial state must be finite", field="initial", value=c0.tolist())
     check_initial_altitude(aircraft, c0)
-    try:
-        base_u = np.asarray(base_u, dtype=float)
-    except (TypeError, ValueError):
-        raise InputError("the controls must be numbers", field="controls", value=base_u,
-                         allowed=f"{aircraft.n_controls} numbers ({', '.join(aircraft.control_names)})") from None
+    base_u = check_array("controls", base_u, finite=False, what="numbers",
+                         allowed=f"{aircraft.n_controls} numbers ({', '.join(aircraft.control_names)})")
     if base_u.shape != (aircraft.n_controls,):
         raise InputError("the controls have the wrong length", field="controls", value=base_u.shape,
                          allowed=f"{aircraft.n_controls} ({', '.join(aircraft.control_names)})")
     if not (inputs is None or isinstance(inputs, (dict, ControlSchedule))):
         raise InputError("inputs must be None, a dict control name -> Signal or number, or a ControlSchedule",
                          field="inputs", value=type(inputs).__name__)
+    check_inputs(aircraft, inputs)
     if controller is not None and not isinstance(controller, Controller):
         raise InputError("not a controller", field="controller", value=type(controller).__name__,
                          allowed="None or a bmfcp.motion.inputs.Controller")
-    if not isinstance(events, (list, tuple)):
-        raise InputError("events must be a list of bmfcp.motion.integrate.Event", field="events",
-                         value=type(events).__name__)
-    events = tuple(events)
-    for k, e in enumerate(events):
-        if not isinstance(e, Event):
-            raise InputError("not an Event", field=f"events[{k}]", value=type(e).__name__,
-                             allowed="bmfcp.motion.integrate.Event(channel, op, value)")
+    events = check_events_argument(events)
+    check_wind_argument(wind)
     args, kwargs = _run_arguments(aircraft, c0, base_u, duration, dt, inputs, wind, controller, output_dt, events, t0)
     ys, c_end, stop, t_stop = run_fixed_step_cached(*args, **kwargs)
     return SimulationResult.from_run(aircraft, ys, np.asarray(c_end), int(stop), float(t_stop), kwargs["events"])

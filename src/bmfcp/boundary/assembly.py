@@ -11,12 +11,14 @@ from bmfcp.environment import (ATMOSPHERE_MODELS, STANDARD_GRAVITY, CalmWater, E
 from bmfcp.forces.registry import build_resultant
 from bmfcp.motion.aircraft import Aircraft, Controls
 from bmfcp.params.aircraft_file import EARTH_KEYS, load_spec
+from bmfcp.params.arguments import check_overrides
 from bmfcp.params.errors import InputError
 
 
 def load_aircraft(name_or_path, overrides=()) -> Aircraft:
     """Build an aircraft from a built-in name (``bmfcp aircraft list``) or a TOML file path;
     ``overrides``: ``(path, value)`` pairs that replace fields of the file before it is read."""
+    overrides = check_overrides("overrides", overrides)
     spec = load_spec(name_or_path, overrides)
     forces = build_resultant(spec.forces, spec.file.parent)
     alpha_limits = None

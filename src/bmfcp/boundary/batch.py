@@ -334,8 +334,11 @@ def simulate_batch(aircraft: Aircraft, initials, inputs=None, params=None, durat
     campaign (:mod:`bmfcp.boundary.campaign`) lays out its Zarr store from it.
     """
     import xarray as xr
-    from bmfcp.boundary.api import check_timing
+    from bmfcp.boundary.api import check_batch_arguments, check_timing
 
+    check_batch_arguments(aircraft, initials, inputs=inputs, params=params, wind=wind, controls=controls,
+                          controller=controller, events=events, keep=keep, chunk_size=chunk_size, coords=coords,
+                          devices=devices, shapes_only=shapes_only, on_flown=on_flown)    # the arguments' form
     if not shapes_only:
         from bmfcp.boundary.config import warn_if_unconfigured
         warn_if_unconfigured()      # a process without bmfcp.configure(): say what it costs

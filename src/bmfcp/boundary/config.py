@@ -76,6 +76,11 @@ def configure(*, xla_flags: bool | None = None, cpu_devices: int | None | bool =
     """
     import jax
 
+    from bmfcp.params.arguments import check_flag, check_path
+    if xla_flags is not None:
+        check_flag("xla_flags", xla_flags)
+    if not isinstance(cache, bool):
+        check_path("cache", cache)          # a folder, True/False or None
     off = os.environ.get("BMFCP_XLA_FLAGS", "").strip().lower() == "off"
     if xla_flags is None:
         xla_flags = not off

@@ -187,6 +187,8 @@ def load_scenario(name_or_path, overrides=()) -> Scenario:
     """Read and check a scenario file. ``overrides``: ``(path, value)`` pairs (``--set``) that
     replace fields of the file before it is read (:mod:`bmfcp.params.overrides`); a path that
     starts with ``aircraft.`` replaces a field of the scenario's aircraft file instead."""
+    from bmfcp.params.arguments import check_overrides
+    overrides = check_overrides("overrides", overrides)
     path = resolve(name_or_path)
     f = str(path)
     try:

@@ -31,14 +31,31 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
+from bmfcp.params.arguments import check_array, check_number, check_string, is_traced
+from bmfcp.params.errors import InputError
+
 _OPS = {"<": jnp.less, "<=": jnp.less_equal, ">": jnp.greater, ">=": jnp.greater_equal}
 
 #: channel-name prefix of the events' run records
 EVENT_PREFIX = "events."
 
 
-def _arr(v):
+def _number(where: str, v):
+    """The number field ``where`` (``"Event.value"``): one finite number, as a float64 array as
+    before; anything else an InputError naming the field (a traced value is converted unchecked:
+    :func:`bmfcp.params.arguments.is_traced`). The classes here have their own ``__init__`` (not
+    the dataclass one), which checks its arguments before anything else looks at them (Equinox
+    flattens a dataclass ``__init__``'s arguments first, and a dict with keys of mixed types
+    failed there with a bare ValueError)."""
+    if not is_traced(v):
+        check_array(where, v, shapes=((),), what="a number", allowed="one finite number (SI)")
     return jnp.asarray(v, dtype=float)
+
+
+def _law_number(where: str, v):
+    """A law's or a control's index (static): a whole number >= 0, kept as given."""
+    check_number(where, v, integer=True, minimum=0)
+    return v
 
 
 class Action(eqx.Module):
@@ -49,18 +66,22 @@ class SetControl(Action):
     """Set control ``control`` (its declared name) to ``value`` (SI: radians for an angle),
     ramped linearly over ``ramp_s`` seconds from its value when the event fired."""
     control: str = eqx.field(static=True)
-    value: jnp.ndarray = eqx.field(converter=_arr)
-    ramp_s: jnp.ndarray = eqx.field(converter=_arr, default=0.0)
+    value: jnp.ndarray
+    ramp_s: jnp.ndarray
     index: int | None = eqx.field(static=True, default=None)   # resolved by :func:`resolve`
 
-    def __check_init__(self):
-        if not isinstance(self.control, str) or not self.control:
-            raise ValueError(f"SetControl: control must be a control's name, not {self.control!r}")
+    def __init__(self, control, value, ramp_s=0.0, index=None):
+        self.control = check_string("SetControl.control", control, empty_ok=False)
+        self.value, self.ramp_s = _number("SetControl.value", value), _number("SetControl.ramp_s", ramp_s)
+        self.index = None if index is None else _law_number("SetControl.index", index)
 
 
 class SwitchController(Action):
     """Switch a :class:`~bmfcp.motion.inputs.SwitchedController` to its law number ``mode``."""
     mode: int = eqx.field(static=True)
+
+    def __init__(self, mode):
+        self.mode = _law_number("SwitchController.mode", mode)
 
 
 class StopRun(Action):
@@ -73,16 +94,23 @@ class Event(eqx.Module):
     event's run records (default ``e<k>``, k its place in the list)."""
     channel: str = eqx.field(static=True)
     op: str = eqx.field(static=True)
-    value: jnp.ndarray = eqx.field(converter=_arr)
+    value: jnp.ndarray
     description: str = eqx.field(static=True, default="")
     actions: tuple = ()
     name: str = eqx.field(static=True, default="")
 
-    def __check_init__(self):
-        if self.op not in _OPS:
-            raise ValueError(f"event operator {self.op!r} not one of {sorted(_OPS)}")
-        if not isinstance(self.actions, tuple) or not all(isinstance(a, Action) for a in self.actions):
-            raise ValueError("event actions must be a tuple of SetControl, SwitchController or StopRun")
+    def __init__(self, channel, op, value, description="", actions=(), name=""):
+        self.channel = check_string("Event.channel", channel, empty_ok=False)
+        self.op = check_string("Event.op", op, choices=tuple(_OPS))
+        self.value = _number("Event.value", value)
+        self.description = check_string("Event.description", description)
+        if not isinstance(actions, tuple) or not all(isinstance(a, Action) for a in actions):
+            raise InputError("event actions must be a tuple of SetControl, SwitchController or StopRun",
+                             field="Event.actions", value=type(actions).__name__ if not isinstance(
+                                 actions, tuple) else [type(a).__name__ for a in actions],
+                             allowed="a tuple of bmfcp.motion.events.SetControl, SwitchController, StopRun")
+        self.actions = actions
+        self.name = check_string("Event.name", name)
 
     @property
     def stops(self) -> bool:

@@ -12,9 +12,21 @@ from typing import final
 
 import equinox as eqx
 import jax.numpy as jnp
+import numpy as np
+
+from bmfcp.params.arguments import check_array, check_instance, check_number, is_traced, shown
+from bmfcp.params.errors import InputError
 
 
-def _arr(x):
+def _numbers(where: str, x):
+    """A signal's number field ``where`` (``"Doublet.t0"``): the value as a float64 array, as
+    before; a value that is not finite numbers is an InputError naming the field (a traced value
+    is converted unchecked: :func:`bmfcp.params.arguments.is_traced`). The signals have their own
+    ``__init__`` (not the dataclass one), which checks its arguments before anything else looks
+    at them (Equinox flattens a dataclass ``__init__``'s arguments first, and a dict with keys of
+    mixed types failed there with a bare ValueError)."""
+    if not is_traced(x):
+        check_array(where, x, allowed="finite numbers (SI, rad)")
     return jnp.asarray(x, dtype=float)
 
 
@@ -28,7 +40,10 @@ class Signal(eqx.Module):
 
 @final
 class Hold(Signal):
-    value: jnp.ndarray = eqx.field(converter=_arr)
+    value: jnp.ndarray
+
+    def __init__(self, value):
+        self.value = _numbers("Hold.value", value)
 
     def __call__(self, t):
         return self.value + 0.0 * t
@@ -37,8 +52,11 @@ class Hold(Signal):
 @final
 class Step(Signal):
     """0 before ``t0``, ``amplitude`` from ``t0`` on."""
-    t0: jnp.ndarray = eqx.field(converter=_arr)
-    amplitude: jnp.ndarray = eqx.field(converter=_arr)
+    t0: jnp.ndarray
+    amplitude: jnp.ndarray
+
+    def __init__(self, t0, amplitude):
+        self.t0, self.amplitude = _numbers("Step.t0", t0), _numbers("Step.amplitude", amplitude)
 
     def __call__(self, t):
         return jnp.where(t >= self.t0, self.amplitude, 0.0)
@@ -47,9 +65,13 @@ class Step(Signal):
 @final
 class Doublet(Signal):
     """+amplitude on [t0, t0 + width), -amplitude on [t0 + width, t0 + 2 width), else 0."""
-    t0: jnp.ndarray = eqx.field(converter=_arr)
-    width: jnp.ndarray = eqx.field(converter=_arr)
-    amplitude: jnp.ndarray = eqx.field(converter=_arr)
+    t0: jnp.ndarray
+    width: jnp.ndarray
+    amplitude: jnp.ndarray
+
+    def __init__(self, t0, width, amplitude):
+        self.t0, self.width = _numbers("Doublet.t0", t0), _numbers("Doublet.width", width)
+        self.amplitude = _numbers("Doublet.amplitude", amplitude)
 
     def __call__(self, t):
         a = jnp.where((t >= self.t0) & (t < self.t0 + self.width), self.amplitude, 0.0)
@@ -59,9 +81,13 @@ class Doublet(Signal):
 @final
 class Ramp(Signal):
     """0 before ``t0``, rising linearly to ``amplitude`` at ``t1``, held after."""
-    t0: jnp.ndarray = eqx.field(converter=_arr)
-    t1: jnp.ndarray = eqx.field(converter=_arr)
-    amplitude: jnp.ndarray = eqx.field(converter=_arr)
+    t0: jnp.ndarray
+    t1: jnp.ndarray
+    amplitude: jnp.ndarray
+
+    def __init__(self, t0, t1, amplitude):
+        self.t0, self.t1 = _numbers("Ramp.t0", t0), _numbers("Ramp.t1", t1)
+        self.amplitude = _numbers("Ramp.amplitude", amplitude)
 
     def __call__(self, t):
         frac = jnp.clip((t - self.t0) / jnp.maximum(self.t1 - self.t0, 1e-12), 0.0, 1.0)
@@ -71,8 +97,23 @@ class Ramp(Signal):
 @final
 class Table(Signal):
     """Linear interpolation in a time table, held constant outside it."""
-    times: jnp.ndarray = eqx.field(converter=_arr)
-    values: jnp.ndarray = eqx.field(converter=_arr)
+    times: jnp.ndarray
+    values: jnp.ndarray
+
+    def __init__(self, times, values):
+        self.times, self.values = _numbers("Table.times", times), _numbers("Table.values", values)
+
+    def __check_init__(self):
+        if is_traced(self.times) or is_traced(self.values):
+            return
+        times = np.asarray(self.times)
+        if times.ndim != 1 or times.size < 1 or np.shape(self.values) != times.shape:
+            raise InputError("the times and the values must be two lists of the same length (>= 1)",
+                             field="Table.times/values", value=(times.shape, np.shape(self.values)),
+                             allowed="times (K,) and values (K,), K >= 1")
+        if np.any(np.diff(times) < 0.0):
+            raise InputError("the times must be non-decreasing", field="Table.times", value=times.tolist(),
+                             allowed="t[0] <= t[1] <= ... [s]")
 
     def __call__(self, t):
         return jnp.interp(t, self.times, self.values)
@@ -84,6 +125,8 @@ class Sum(Signal):
     parts: tuple
 
     def __init__(self, *parts):
+        for k, p in enumerate(parts):
+            check_instance(f"Sum.parts[{k}]", p, Signal, "a Signal (Hold, Step, Doublet, Ramp, Table, Sum)")
         self.parts = tuple(parts)
 
     def __call__(self, t):
@@ -98,6 +141,9 @@ class ControlSchedule(eqx.Module):
     signals: tuple
 
     def __init__(self, signals):
+        if not (isinstance(signals, (list, tuple)) or hasattr(signals, "shape")):     # (or an array of numbers)
+            raise InputError("must be a list of signals, one per control", field="ControlSchedule.signals",
+                             value=type(signals).__name__, allowed="a list of Signals or numbers (SI, rad)")
         self.signals = tuple(s if isinstance(s, Signal) else Hold(s) for s in signals)
 
     @classmethod
@@ -163,11 +209,23 @@ class SwitchedController(Controller):
     laws: tuple
     initial: int = eqx.field(static=True, default=0)
 
+    def __init__(self, laws, initial=0):
+        if not isinstance(laws, (list, tuple)):          # (checked before Equinox looks at it)
+            raise InputError("SwitchedController needs a non-empty tuple of Controllers",
+                             field="SwitchedController.laws", value=shown(laws),
+                             allowed="a tuple of bmfcp.motion.inputs.Controller")
+        self.laws = laws
+        self.initial = check_number("SwitchedController.initial", initial, integer=True)
+
     def __check_init__(self):
-        if not self.laws or not all(isinstance(c, Controller) for c in self.laws):
-            raise ValueError("SwitchedController needs a non-empty tuple of Controllers")
+        if not isinstance(self.laws, (list, tuple)) or not self.laws \
+                or not all(isinstance(c, Controller) for c in self.laws):
+            raise InputError("SwitchedController needs a non-empty tuple of Controllers", field="SwitchedController.laws",
+                             value=self.laws if not isinstance(self.laws, (list, tuple)) else
+                             [type(c).__name__ for c in self.laws], allowed="a tuple of bmfcp.motion.inputs.Controller")
         if not 0 <= self.initial < len(self.laws):
-            raise ValueError(f"SwitchedController: initial law {self.initial} outside 0..{len(self.laws) - 1}")
+            raise InputError("no such law", field="SwitchedController.initial", value=self.initial,
+                             allowed=f"0 .. {len(self.laws) - 1}")
 
     def init_state(self, y: dict, u_ref):
         return (jnp.asarray(self.initial), tuple(c.init_state(y, u_ref) for c in self.laws))

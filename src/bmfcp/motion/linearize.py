@@ -32,6 +32,7 @@ from bmfcp.motion.state import N_RIGID, make_state
 from bmfcp.motion import program_cache
 from bmfcp.motion.system import System, run
 from bmfcp.motion.trim import TrimPoint
+from bmfcp.params.arguments import check_array, check_instance, check_names, check_number
 
 PAPER_STATES = ("phi", "theta", "psi", "u", "v", "w", "p", "q", "r")
 RIGID_EULER_NAMES = ("north", "east", "altitude", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r")
@@ -131,6 +132,7 @@ class LinearModel:
 
     def discretize(self, dt):
         """Exact zero-order-hold discretisation (matrix exponential of [[A, B], [0, 0]] dt)."""
+        dt = check_number("dt", dt, positive=True, unit="s")
         n, m = self.B.shape
         M = np.zeros((n + m, n + m))
         M[:n, :n], M[:n, n:] = self.A, self.B
@@ -217,6 +219,16 @@ class LinearModel:
 
         ``du``: None, an array (n_steps, n_inputs), or a function t -> dU. Returns time and dX
         (n_steps + 1, n_states)."""
+        duration = check_number("duration", duration, positive=True, unit="s")
+        dt = check_number("dt", dt, positive=True, unit="s")
+        if not duration / dt <= 2.0 ** 53:
+            from bmfcp.params.errors import InputError
+            raise InputError("too many steps", field="dt", value=dt, allowed="dt >= duration / 2^53")
+        if dx0 is not None:
+            check_array("dx0", dx0, shapes=((len(self.state_names),),))
+        if du is not None and not callable(du):
+            check_array("du", du, shapes=((int(round(duration / dt)), len(self.input_names)),),
+                        allowed=f"None, a function t -> dU, or an array (n_steps, {len(self.input_names)})")
         Ad, Bd = self.discretize(dt)
         n = int(round(duration / dt))
         x = np.zeros(len(self.state_names)) if dx0 is None else np.asarray(dx0, dtype=float)
@@ -241,8 +253,16 @@ def linearize(aircraft: Aircraft, trim_point: TrimPoint, states=PAPER_STATES, in
     declares them, followed by the three wind components). Flat-Earth equations only: an
     aircraft over a round Earth is an InputError."""
     from bmfcp.motion.round_earth import is_round
+    from bmfcp.params.errors import InputError
+    check_instance("aircraft", aircraft, Aircraft, "an Aircraft from bmfcp.load_aircraft")
+    check_instance("trim_point", trim_point, TrimPoint, "a TrimPoint from bmfcp.trim or bmfcp.trim_at_rest")
+    for nm, n in (("state", aircraft.n_states), ("controls", aircraft.n_controls)):   # (a trim of another aircraft)
+        check_array(f"trim_point.{nm}", getattr(trim_point, nm), shapes=((n,),),
+                    allowed=f"{n} finite numbers: a trim point of {aircraft.name}, not of {trim_point.aircraft}")
+    states = check_names("states", states, full_state_names(aircraft), what="state")
+    if inputs is not None:
+        inputs = check_names("inputs", inputs, full_input_names(aircraft), what="input")
     if is_round(aircraft):
-        from bmfcp.params.errors import InputError
         raise InputError("the linearization is of the flat-Earth equations", field="aircraft.environment.earth",
                          value=aircraft.environment.earth.kind, allowed='an aircraft over the flat Earth (earth = "flat")')
     if inputs is None:

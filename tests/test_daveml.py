@@ -500,6 +500,51 @@ def test_interpolation_modes(tmp_path, attrs, expected):
     np.testing.assert_allclose(got, list(expected.values()), rtol=0, atol=1e-12)
 
 
+@needs_models
+def test_f16_thrust_beyond_its_last_mach_breakpoint_is_held_as_the_spec_says():
+    """DAVE-ML 2.0, independentVarRef: "An optional extrapolate attribute describes how to
+    extrapolate the output value when the input value exceeds specified values (default is
+    'neither,' meaning the value of the table is held constant at the nearest defined value)"
+    (daveml.org/DTDs/prod/Ref/independentVarRef.html; section 6.3: "The default value for
+    extrapolate is neither"). F16_prop.dml's thrust tables end at Mach 1 and declare
+    ``extrapolate="neither"`` with ``max="1.0"`` on Mach: at NESC case 12's Mach 2.01 the thrust
+    is the Mach-1 row's, at every power and altitude. The numbers are read here from the file's
+    own dataTable (ElementTree), not from the reader."""
+    root = ET.parse(PROP).getroot()
+
+    def local(e):
+        return e.tag.rsplit("}", 1)[-1]
+
+    def numbers(text):
+        return [float(x) for x in text.replace(",", " ").split()]
+
+    bps = {e.get("bpID"): numbers(next(c for c in e if local(c) == "bpVals").text)
+           for e in root.iter() if local(e) == "breakpointDef"}
+    refs = [e for e in root.iter() if local(e) == "independentVarRef" and e.get("varID") == "RMACH"]
+    assert refs and all(e.get("extrapolate") == "neither" and float(e.get("max")) == 1.0 for e in refs)
+    tmax = next(e for e in root.iter() if local(e) == "griddedTableDef" and e.get("gtID") == "T_MAX_table")
+    data = np.reshape(numbers(next(c for c in tmax if local(c) == "dataTable").text),
+                      (len(bps["MACH_PTS"]), len(bps["ALT_PTS"])))
+    assert bps["MACH_PTS"][-1] == 1.0
+    p = prop()
+
+    def thrust(pla, alt, mach):
+        return float(p(powerLeverAngle=pla, altitudeMSL=alt, mach=mach)["thrustBodyForce_X"])
+
+    for j, alt in enumerate(bps["ALT_PTS"]):
+        for mach in (1.0, 1.5, 2.0107, 5.0):
+            assert thrust(100.0, alt, mach) == data[-1, j]          # the Mach-1 row, held
+    for pla in (0.0, 13.9, 50.0, 91.1):
+        for alt in (10013.0, 30013.0, 47000.0):
+            assert thrust(pla, alt, 2.0107) == thrust(pla, alt, 1.0)
+    # a reader that extrapolated the last Mach cell linearly instead (ignoring the attribute)
+    # would give T_MAX(1) + (2.0107 - 1) / 0.2 x (T_MAX(1) - T_MAX(0.8)) at 30,000 ft: 25,455 lbf,
+    # 89 % more than the spec's 13,484 lbf
+    j = bps["ALT_PTS"].index(30000.0)
+    linear = data[-1, j] + (2.0107 - 1.0) / 0.2 * (data[-1, j] - data[-2, j])
+    assert thrust(100.0, 30000.0, 2.0107) == data[-1, j] and linear > 1.8 * data[-1, j]
+
+
 def test_variable_limits_and_inline_simple_function(tmp_path):
     model = _table_file(tmp_path, 'extrapolate="both"', "lim.dml", var_attrs='minValue="12" maxValue="50"')
     np.testing.assert_allclose(np.asarray(model(x=jnp.array([-1.0, 0.5, 2.0, 9.0]))["y"]), [12, 15, 40, 50])

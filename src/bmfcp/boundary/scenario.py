@@ -18,6 +18,10 @@ A scenario file::
     heading_deg = 0.0               # optional
     throttle = 1.0                  # optional: hold the thrust controls (trim = "thrust") at this
                                     # setting (times their trim gain) and solve gamma instead
+    # trim = "longitudinal"         # optional (default "great_circle": every axis, straight flight):
+    #                                 # start from the given state, velocity_ned_mps = [n, e, d] (or
+    #                                 # speed_mps, gamma_deg, heading_deg), wings level, rates 0, and
+    #                                 # solve only pitch, the pitch and thrust controls (NESC F-16 trim)
 
     # hold = { throttle_4 = 0.0 }     # optional: controls held in the trim (off their trim axis)
     # set_controls = { throttle_4 = 0.0 }   # optional: controls set after the trim (an engine failed
@@ -400,13 +404,68 @@ def _set_controls(t: Table, aircraft, u):
     return u
 
 
+#: ``[initial] trim`` of ``type = "trim"``: "great_circle" (the default) solves every trim axis for
+#: straight flight (over a round Earth along a great circle: motion/trim.py's round-Earth trim;
+#: over the flat Earth the ordinary straight trim); "longitudinal" starts from the given state
+#: (velocity relative to the Earth, heading, wings level, body rates relative to the local frame
+#: 0) and solves the pitch attitude and the pitch and thrust controls (motion.trim.trim_longitudinal:
+#: the NESC F-16 package's trim; docs/nesc_f16_cases.md)
+TRIM_KINDS = ("great_circle", "longitudinal")
+
+
+def _longitudinal_trim(t: Table, aircraft):
+    """``[initial] type = "trim", trim = "longitudinal"``: ``velocity_ned_mps`` (north, east, down,
+    relative to the Earth) or ``speed_mps`` with ``gamma_deg`` and ``heading_deg``; ``heading_deg``
+    (the yaw; with velocity_ned_mps its default is the velocity's course); ``altitude_m``. The
+    thrust and the pitch control are solved, so ``throttle`` and ``hold`` do not apply."""
+    from bmfcp.motion.trim import trim_longitudinal
+    for key in ("throttle", "hold"):
+        if t.has(key):
+            raise InputError('not with trim = "longitudinal": it solves the thrust and the pitch control at the '
+                             "given velocity", file=t.file, field=t._field(key),
+                             allowed='trim = "great_circle" to hold the throttle or a control')
+    if t.has("velocity_ned_mps") == t.has("speed_mps"):
+        raise InputError("give either velocity_ned_mps or speed_mps", file=t.file, field=t._field("velocity_ned_mps"),
+                         allowed="velocity_ned_mps = [north, east, down] (relative to the Earth [m/s]), or "
+                                 "speed_mps with gamma_deg and heading_deg")
+    heading = t.number("heading_deg", required=False, min=-360.0, max=360.0)
+    if t.has("velocity_ned_mps"):
+        if t.has("gamma_deg"):
+            raise InputError("the flight-path angle comes from velocity_ned_mps", file=t.file,
+                             field=t._field("gamma_deg"), allowed="velocity_ned_mps or gamma_deg with speed_mps")
+        key = "velocity_ned_mps"
+        v = t.vector(key)
+    else:
+        key = "speed_mps"
+        speed = t.number(key, min_exclusive=0.0)
+        gamma = math.radians(t.number("gamma_deg", default=0.0, min=-90.0, max=90.0))
+        heading = 0.0 if heading is None else heading
+        hd = math.radians(heading)
+        v = [speed * math.cos(gamma) * math.cos(hd), speed * math.cos(gamma) * math.sin(hd), -speed * math.sin(gamma)]
+    alt = t.number("altitude_m", default=0.0)
+    t.finish()
+    names = {"velocity_ned": t._field(key), "altitude": t._field("altitude_m"), "heading": t._field("heading_deg"),
+             "trim": t._field("trim")}
+    return trim_longitudinal(aircraft, velocity_ned=v, altitude=alt,
+                             heading=None if heading is None else math.radians(heading), fields=names, file=t.file)
+
+
 def initial_condition(sc: Scenario, aircraft, trim_fn):
     """Return (TrimPoint or None, state, base controls) for the scenario's [initial] table."""
     t = sc.initial
     kind = t.string("type", choices={"trim", "state", "rest"})
     if kind == "trim":
+        how = t.string("trim", default="great_circle", choices=TRIM_KINDS)
         set_u = _set_controls(t, aircraft, None)
-        tp = _flight_trim(t, aircraft, trim_fn)
+        if how == "longitudinal":
+            tp = _longitudinal_trim(t, aircraft)
+        else:
+            if t.has("velocity_ned_mps"):
+                raise InputError("velocity_ned_mps is a field of the longitudinal trim", file=t.file,
+                                 field=t._field("velocity_ned_mps"),
+                                 allowed='trim = "longitudinal" with velocity_ned_mps, or speed_mps, gamma_deg and '
+                                         'heading_deg')
+            tp = _flight_trim(t, aircraft, trim_fn)
         u = np.array(tp.controls, dtype=float)
         for n, v in set_u.items():
             u[aircraft.control_index(n)] = v

@@ -15,7 +15,12 @@ flight-path angle ``gamma(c) = gamma_target``, and two that fix the manoeuvre:
   gamma equation is dropped, so the flight-path angle comes out.
 
 Controls that trim no axis, or that the caller holds (``hold={"throttle_4": 0.0}``: an engine
-out), stay at their value. The solve runs as one
+out), stay at their value.
+
+:func:`trim_longitudinal` is the other kind: the state is given (the velocity relative to the
+Earth, the heading, wings level, body rates relative to the local frame 0) and only the pitch
+attitude and the pitch and thrust axes are solved, from ``u' = w' = q' = 0`` (the NESC F-16
+package's trim; over a round Earth in the round Earth's own equations). The solve runs as one
 compiled ``lax.while_loop``; the numbers (speed, altitude, ...) are traced arguments, so a trim
 at another condition reuses the compiled program.
 """
@@ -63,7 +68,8 @@ HEADING_LIMIT = 2 * math.pi
 _API_FIELDS = {"speed": ("speed", "m/s"), "gamma": ("gamma", "rad"), "altitude": ("altitude", "m"),
                "heading": ("heading", "rad"), "throttle": ("throttle", "1"), "turn_rate": ("turn_rate", "rad/s"),
                "bank": ("bank", "rad"), "pitch_rate": ("pitch_rate", "rad/s"),
-               "hold": ("hold", "rad for an angle, the setting's unit otherwise")}
+               "hold": ("hold", "rad for an angle, the setting's unit otherwise"),
+               "velocity_ned": ("velocity_ned", "m/s")}
 
 
 def _input_error(*a, **kw):
@@ -641,6 +647,193 @@ def _round_earth_trim(aircraft: Aircraft, a: dict, **kw) -> TrimPoint:
                                         "p_dot": float(d[10]), "q_dot": float(d[11]), "r_dot": float(d[12]),
                                         "altitude_rate": float(-d[2])},
     }
+    return tp
+
+
+# ----------------------------------------------------------------------------------------------
+# the longitudinal trim at a given state (the NESC F-16 package's trim)
+# ----------------------------------------------------------------------------------------------
+
+#: the axes a longitudinal trim solves, with the pitch attitude
+LONGITUDINAL_AXES = ("pitch", "thrust")
+#: the largest Earth-relative speed a longitudinal trim takes [m/s]: the bound of every speed bmfcp
+#: accepts (``bmfcp.params.ranges.SPEED_MPS``: above the fastest air-breathing flight, the X-43A's
+#: 3.0 km/s, and about half the orbital speed)
+LONGITUDINAL_SPEED_LIMIT = 4000.0
+
+
+def check_longitudinal_arguments(aircraft: Aircraft, *, velocity_ned, altitude, heading=None, fields=None,
+                                 file=None) -> dict:
+    """Check the arguments of :func:`trim_longitudinal` (SI, radians) before any work and return
+    them as floats (``heading`` filled in with the velocity's course where it is None); raise
+    :class:`bmfcp.params.errors.InputError` naming the field, the value and what is allowed.
+    ``fields`` maps ``velocity_ned``, ``altitude``, ``heading`` and ``trim`` (what names the
+    trim itself: the aircraft's lack of a pitch or thrust control) to the caller's names."""
+    label = _label("velocity_ned", fields)
+    allowed = "three finite numbers: north, east, down [m/s], relative to the Earth"
+    bad = velocity_ned is None or isinstance(velocity_ned, (str, bytes, bool, np.bool_))
+    if not bad:
+        try:
+            a = np.asarray(velocity_ned)
+            bad = a.shape != (3,) or a.dtype.kind not in "iuf"
+        except (TypeError, ValueError):
+            bad = True
+    if bad:
+        raise _input_error("must be a list of three numbers", file=file, field=label, value=velocity_ned,
+                           allowed=allowed)
+    v = np.asarray(velocity_ned, dtype=float)
+    if not np.all(np.isfinite(v)):
+        raise _input_error("must be finite", file=file, field=label, value=v.tolist(), allowed=allowed)
+    if np.max(np.abs(v)) > LONGITUDINAL_SPEED_LIMIT:        # (before the norm: no overflow)
+        raise _input_error("a velocity component is out of range", file=file, field=label, value=v.tolist(),
+                           allowed=f"|component| <= {LONGITUDINAL_SPEED_LIMIT:g} m/s (above the fastest "
+                                   "air-breathing flight, the X-43A's 3.0 km/s)")
+    speed = float(np.linalg.norm(v))
+    if not 0.0 < speed <= LONGITUDINAL_SPEED_LIMIT:
+        raise _input_error("the trim speed must be positive and at most the fastest flight's bound", file=file,
+                           field=label, value=v.tolist(), allowed=f"0 < |v| <= {LONGITUDINAL_SPEED_LIMIT:g} m/s")
+    horizontal = math.hypot(v[0], v[1])
+    if heading is None:
+        if horizontal <= 1e-9 * speed:
+            raise _input_error("the velocity is vertical: give a heading", file=file,
+                               field=_label("heading", fields), allowed="a heading [rad]")
+        heading = math.atan2(v[1], v[0])
+    else:
+        heading = _real("heading", heading, fields, file, required=True)
+        _angle("heading", heading, HEADING_LIMIT, fields, file, "a heading needs at most one full turn")
+    altitude = _real("altitude", altitude, fields, file, required=True)
+    check_altitude(aircraft, altitude, field=_label("altitude", fields), file=file)
+    layout = TrimLayout.of(aircraft)
+    missing = [ax for ax in LONGITUDINAL_AXES if not layout.has(ax)]
+    if missing:
+        raise _input_error(f"a longitudinal trim needs a control that trims {' and one that trims '.join(missing)}",
+                           file=file, field=(fields or {}).get("trim", "trim_longitudinal"),
+                           allowed="an aircraft with [controls.<name>] trim = \"pitch\" and trim = \"thrust\"")
+    return {"velocity_ned": v, "speed": speed, "gamma": math.asin(max(-1.0, min(1.0, -v[2] / speed))),
+            "heading": float(heading), "altitude": altitude}
+
+
+class LongitudinalTarget(eqx.Module):
+    """What a longitudinal trim is asked for (numbers traced: another state reuses the program)."""
+    velocity_ned: jnp.ndarray     # (3,) relative to the Earth, local NED [m/s]
+    altitude: jnp.ndarray
+    heading: jnp.ndarray
+    u_base: jnp.ndarray           # the controls no axis moves (their defaults)
+    layout: TrimLayout            # the pitch and thrust axes only
+
+
+def _longitudinal_assemble(aircraft: Aircraft, z, tg: LongitudinalTarget):
+    """The local state and controls of the unknowns ``z = [theta, pitch, thrust, <sub-model
+    states>]``: wings level at the heading, the given velocity, body rates relative to the local
+    frame 0."""
+    from bmfcp.coords import dcm_from_euler
+    theta = z[0]
+    phi = 0.0 * theta
+    v_b = dcm_from_euler(phi, theta, tg.heading) @ tg.velocity_ned
+    c = make_state(jnp.stack([0.0 * theta, 0.0 * theta, -tg.altitude]), (phi, theta, tg.heading), v_b,
+                   jnp.zeros(3), z[3:])
+    return c, tg.layout.controls(tg.u_base, {"pitch": z[1], "thrust": z[2]})
+
+
+def _local_rates_at(aircraft: Aircraft, c, u):
+    """How fast the local state changes at ``c`` (module doc of :mod:`bmfcp.motion.round_earth`):
+    the round Earth's equations seen from the turning local frame, or the flat Earth's."""
+    if is_round(aircraft):
+        from bmfcp.environment import ConstantWind
+        return local_rates_of_change(RoundEarthSystem(aircraft, ConstantWind()), jnp.asarray(0.0), c, u)
+    return derivatives(aircraft, 0.0, c, u, jnp.zeros(3))
+
+
+def _longitudinal_residual(aircraft, z, tg):
+    c, u = _longitudinal_assemble(aircraft, z, tg)
+    d = _local_rates_at(aircraft, c, u)
+    return jnp.concatenate([jnp.stack([d[VEL][0], d[VEL][2], d[RATES][1]]), d[N_RIGID:]])
+
+
+def _longitudinal_program(aircraft, z0, tg: LongitudinalTarget, guess_substates: bool):
+    ns = aircraft.forces.n_states
+    if guess_substates and ns:
+        c0, u0 = _longitudinal_assemble(aircraft, z0, tg)
+        fc0 = update_disc_states(aircraft, 0.0, c0, u0, jnp.zeros(3))
+        z0 = z0.at[3:].set(jnp.reshape(aircraft.forces.initial_state(fc0), (ns,)))
+    z, r, k = _newton_loop(lambda zz: _longitudinal_residual(aircraft, zz, tg), z0, 60, 1e-11, n_angles=2,
+                           max_angle_step=0.1)
+    c, u = _longitudinal_assemble(aircraft, z, tg)
+    return z, r, k, c, u, _local_rates_at(aircraft, c, u)
+
+
+_longitudinal_solve = eqx.filter_jit(_longitudinal_program)
+
+
+def trim_longitudinal(aircraft: Aircraft, *, velocity_ned, altitude, heading=None, tol=1e-10, check_limits=True,
+                      fields=None, file=None) -> TrimPoint:
+    """The longitudinal trim at a given state: the trim of the NESC F-16 package (its README,
+    "Trimmed flight conditions": "trimming for wings-level, horizontal, un-accelerated flight
+    using elevator, throttle, and pitch attitude/angle of attack").
+
+    The state is given: the vehicle at ``altitude`` [m] above the Earth's origin (the flat
+    Earth's, or the round Earth's ``latitude``/``longitude``), moving at ``velocity_ned``
+    (north, east, down [m/s], relative to the Earth: the still air), wings level, yawed to
+    ``heading`` [rad] (default: the velocity's course, so no sideslip), with body rates relative
+    to the local NED frame of 0. Solved: the pitch attitude and the controls of the aircraft's
+    ``pitch`` and ``thrust`` trim axes (each control by its ``trim_gain``; the roll and yaw
+    controls stay at their defaults) such that the longitudinal accelerations vanish, the rates
+    of change of the body velocity along x and z and of the pitch rate (relative to the Earth
+    and the local frame: on a round Earth the equations seen from the turning local frame,
+    :func:`bmfcp.motion.round_earth.local_rates_of_change`; the Coriolis and centripetal
+    accelerations and the aerodynamic damping of the local frame's turn are in them), and the
+    sub-model states are steady. The lateral accelerations are left as they come (reported in
+    ``extra["rates_of_change"]``): over a round Earth the Coriolis force and the turn of the
+    local frame push sideways, which no wings-level trim at a given heading balances.
+
+    Raises :class:`bmfcp.params.errors.InputError` for bad arguments before any work
+    (:func:`check_longitudinal_arguments`) and :class:`TrimError` when the equations cannot be
+    solved or the solution violates a control or angle-of-attack limit."""
+    a = check_longitudinal_arguments(aircraft, velocity_ned=velocity_ned, altitude=altitude, heading=heading,
+                                     fields=fields, file=file)
+    full = TrimLayout.of(aircraft)
+    layout = TrimLayout(tuple((ax, m) for ax, m in full.axes if ax in LONGITUDINAL_AXES))
+    u_base = np.array(aircraft.controls.default, dtype=float).reshape(aircraft.n_controls)
+    f = lambda x: jnp.asarray(float(x))      # noqa: E731
+    tg = LongitudinalTarget(velocity_ned=jnp.asarray(a["velocity_ned"]), altitude=f(a["altitude"]),
+                            heading=f(a["heading"]), u_base=jnp.asarray(u_base), layout=layout)
+    ns = aircraft.forces.n_states
+    a0 = 0.08                                # the first guess of alpha, as the flight trim's
+    z0 = jnp.asarray([a["gamma"] + a0, 0.0, _thrust_guess(aircraft, layout)] + [0.0] * ns, dtype=float)
+    z, r, k, c, u, d = program_cache.call("trim_longitudinal", _longitudinal_program, _longitudinal_solve,
+                                          (aircraft, z0, tg, True))
+    z, r, c, u, d = (np.asarray(x) for x in (z, r, c, u, d))
+    names = ("u_dot", "w_dot", "q_dot") + tuple(f"{n}_dot" for n in aircraft.forces.state_names)
+    rn = float(np.linalg.norm(r))
+    converged = bool(np.all(np.isfinite(r)) and rn <= tol)
+    from bmfcp.coords import alpha_beta_from_velocity
+    alpha, beta = (float(x) for x in alpha_beta_from_velocity(jnp.asarray(c[VEL])))
+    v_b, w_b = c[VEL], c[RATES]
+    extra = {"u_mps": float(v_b[0]), "v_mps": float(v_b[1]), "w_mps": float(v_b[2]),
+             "p_dps": math.degrees(w_b[0]), "q_dps": math.degrees(w_b[1]), "r_dps": math.degrees(w_b[2]),
+             "maneuver": "longitudinal", "velocity_ned_mps": [float(x) for x in a["velocity_ned"]],
+             "trim_axes": {ax: [aircraft.control_names[j] for j, _ in m] for ax, m in layout.axes},
+             "rates_of_change": {"u_dot": float(d[7]), "v_dot": float(d[8]), "w_dot": float(d[9]),
+                                 "p_dot": float(d[10]), "q_dot": float(d[11]), "r_dot": float(d[12]),
+                                 "altitude_rate": float(-d[2])}}
+    for name, val in zip(aircraft.forces.state_names, c[N_RIGID:]):
+        extra[name] = float(val)
+    if is_round(aircraft):
+        earth = aircraft.environment.earth
+        extra["earth"] = {"model": earth.kind, "latitude_deg": math.degrees(float(earth.latitude)),
+                          "longitude_deg": math.degrees(float(earth.longitude))}
+    tp = TrimPoint(aircraft=aircraft.name, state=c, controls=u, control_names=aircraft.control_names,
+                   control_units=aircraft.control_units, speed=a["speed"], altitude=a["altitude"], alpha=alpha,
+                   beta=beta, phi=0.0, theta=float(z[0]), psi=a["heading"], gamma=a["gamma"], residual=r,
+                   residual_names=names, residual_norm=rn, converged=converged, iterations=int(k),
+                   mode="longitudinal", extra=extra)
+    if not converged:
+        worst = int(np.nanargmax(np.abs(r))) if np.any(np.isfinite(r)) else 0
+        raise TrimError(f"longitudinal trim of {aircraft.name} at {a['speed']:g} m/s, {a['altitude']:g} m did not "
+                        f"converge after {int(k)} iterations: residual norm {rn:.3g} (worst: {names[worst]} = "
+                        f"{r[worst]:.3g}); the condition may be outside the aircraft's envelope")
+    if check_limits:
+        _check_limits(aircraft, tp)
     return tp
 
 

@@ -285,8 +285,8 @@ def test_simulate_refuses_an_output_that_does_not_fit(no_work, f18, f18_level_tr
     ("theta_deg=100", [r"theta_deg", r"<= 90 deg"]),
     ("wind_north_mps=1e300", [r"wind_north_mps", r"200 m/s"]),
     ("altitude_m=-1e5", [r"altitude_m", r"-5000 \.\. 86000 m"]),
-    ("airspeed_mps=-3", [r"airspeed_mps", r">= 0"]),
-    ("mass_kg=0", [r"mass > 0"]),
+    ("airspeed_mps=-3", [r"airspeed_mps", r"0 <= airspeed_mps <= 4000 m/s"]),     # params/ranges.py AIRSPEED_MPS
+    ("mass_kg=0", [r"run 0 draws 0", r"mass_kg > 0, within 1e-05 \.\. 1e\+07 kg"]),          # params/ranges.py MASS_KG
 ])
 def test_dispersions_the_model_cannot_fly(no_work, capsys, tmp_path, disperse, patterns):
     rc, out = run_cli(["batch", write(tmp_path, SHORT), "--runs", "3", "--disperse", disperse,

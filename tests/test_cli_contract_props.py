@@ -195,7 +195,7 @@ def trim_flags_ok(speed, gamma, alt, heading, bank, throttle):
     vals = [v for v in (speed, gamma, alt, heading, bank, throttle) if v is not None]
     if not all(math.isfinite(v) for v in vals):
         return False
-    return (speed > 0 and abs(math.radians(gamma)) <= math.pi / 2 and abs(math.radians(heading)) <= 2 * math.pi
+    return (0 < speed <= 4000.0 and abs(math.radians(gamma)) <= math.pi / 2 and abs(math.radians(heading)) <= 2 * math.pi
             and (bank is None or abs(math.radians(bank)) < math.pi / 2)
             and (throttle is None or 0 <= throttle <= 1) and -5000.0 <= alt <= 86000.0)
 
@@ -245,19 +245,22 @@ def test_set_never_fails_uncaught(short_scenario, tmp_path, cmd, sets):
         assert "--set" in out or str(short_scenario) in out or ".toml" in out, out
 
 
-DISPERSIBLE = {   # name -> is the constant value v flyable? (f18harv; its limits from the file)
-    "mass_kg": lambda v: v > 0,
-    "inertia_scale": lambda v: v > 0,
+_F18_MOMENTS = np.linalg.eigvalsh(np.asarray(bmfcp.load_aircraft("f18harv").inertia_b))
+DISPERSIBLE = {   # name -> is the constant value v flyable? (f18harv; its limits from the file; the
+    # quantities' ranges of docs/aircraft_files.md: mass 1e-5 .. 1e7 kg, principal moments
+    # 1e-12 .. 1e13 kg m^2, speeds up to 4000 m/s, rates up to 3600 deg/s)
+    "mass_kg": lambda v: 1e-5 <= v <= 1e7,
+    "inertia_scale": lambda v: v > 0 and 1e-12 <= v * _F18_MOMENTS[0] and v * _F18_MOMENTS[-1] <= 1e13,
     "throttle": lambda v: 0 <= v <= 1,
     "elevator_left_deg": lambda v: math.radians(-24.0) <= math.radians(v) <= math.radians(10.5),
     "theta_deg": lambda v: abs(v) <= 90,
     "phi_deg": lambda v: abs(v) <= 360,
     "beta_deg": lambda v: abs(v) <= 90,
     "alpha_deg": lambda v: abs(v) <= 180,
-    "airspeed_mps": lambda v: v >= 0,
+    "airspeed_mps": lambda v: 0 <= v <= 4000,
     "wind_east_mps": lambda v: abs(v) <= 200,
     "altitude_m": lambda v: -5000 <= v <= 86000,
-    "q_dps": lambda v: True,
+    "q_dps": lambda v: abs(v) <= 3600,
 }
 
 

@@ -21,6 +21,7 @@ from bmfcp.params.aircraft_file import list_builtin, load_spec
 from bmfcp.params.arguments import (check_array, check_callable, check_flag, check_instance, check_mapping,
                                     check_number, check_sequence, shown)
 from bmfcp.params.errors import InputError
+from bmfcp.boundary import value_checks
 from bmfcp.boundary.assembly import load_aircraft, set_cg_mac  # noqa: F401 (part of the API)
 from bmfcp.boundary.results import SimulationResult
 from bmfcp.boundary.scenario import MAX_WIND_MPS  # noqa: F401 (the wind-speed limit, shared with scenario files)
@@ -402,6 +403,7 @@ def make_schedule(aircraft: Aircraft, base_u, inputs=None) -> ControlSchedule:
     check_aircraft(aircraft)
     inputs = check_inputs(aircraft, inputs)
     if isinstance(inputs, ControlSchedule):
+        value_checks.check_schedule(aircraft, inputs, field="inputs")
         return inputs
     nc = aircraft.n_controls
     base_u = check_array("base_u", base_u, shapes=((nc,), (None, nc)), finite=False,
@@ -429,7 +431,9 @@ def make_schedule(aircraft: Aircraft, base_u, inputs=None) -> ControlSchedule:
             sig.append(Hold(np.full(runs, v) if runs else v))
     if inputs:
         raise InputError("unknown control", field="inputs", value=sorted(inputs), allowed=", ".join(aircraft.control_names))
-    return ControlSchedule(sig)
+    schedule = ControlSchedule(sig)
+    value_checks.check_schedule(aircraft, schedule, field="inputs")   # base + inputs within the control limits
+    return schedule
 
 
 def check_events(events, names, aircraft: Aircraft, controller=None, *, n_laws=None, file=None,
@@ -515,11 +519,15 @@ def simulate(aircraft: Aircraft, initial, duration, dt=0.01, inputs=None, wind=N
     if not np.all(np.isfinite(c0)):
         raise InputError("initial state must be finite", field="initial", value=c0.tolist())
     check_initial_altitude(aircraft, c0)
+    value_checks.check_state(aircraft, c0, field="initial")      # speeds, rates, position: params/ranges.py
     base_u = check_array("controls", base_u, finite=False, what="numbers",
                          allowed=f"{aircraft.n_controls} numbers ({', '.join(aircraft.control_names)})")
     if base_u.shape != (aircraft.n_controls,):
         raise InputError("the controls have the wrong length", field="controls", value=base_u.shape,
                          allowed=f"{aircraft.n_controls} ({', '.join(aircraft.control_names)})")
+    if not np.all(np.isfinite(base_u)):
+        raise InputError("the controls must be finite", field="controls", value=base_u.tolist())
+    value_checks.check_controls(aircraft, base_u, field="controls")   # within the aircraft's limits
     if not (inputs is None or isinstance(inputs, (dict, ControlSchedule))):
         raise InputError("inputs must be None, a dict control name -> Signal or number, or a ControlSchedule",
                          field="inputs", value=type(inputs).__name__)

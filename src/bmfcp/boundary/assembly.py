@@ -220,8 +220,8 @@ def set_cg_mac(aircraft: Aircraft, x_cg_mac: float) -> Aircraft:
     if not aircraft.forces.reads_cg_mac():
         raise InputError("this aircraft has no force model that reads the CM position along the MAC", field="--xcg-mac",
                          value=x_cg_mac)
-    if not (math.isfinite(x_cg_mac) and -0.5 <= x_cg_mac <= 1.5):
-        raise InputError("out of range", field="--xcg-mac", value=x_cg_mac, allowed="-0.5..1.5 (fraction of MAC)")
+    from bmfcp.params import ranges      # the file's [mass] cg_mac range (params/ranges.py)
+    ranges.MAC_FRACTION.check(x_cg_mac, field="--xcg-mac", name="xcg_mac")
     return eqx.tree_at(lambda a: a.x_cg_mac, aircraft, jnp.asarray(float(x_cg_mac)))
 
 

@@ -132,6 +132,115 @@ def resolve_parameter(aircraft: Aircraft, name: str) -> ParamSpec:
     return ParamSpec(name, (path,), "set")
 
 
+def parameter_check(aircraft: Aircraft, spec: ParamSpec):
+    """How the values of a batch parameter are checked, as the aircraft file's value would be:
+    ``(ok(values) -> bool array, allowed text)``; ``values`` have shape (N,) or (N, *leaf shape).
+    The ranges are those of :mod:`bmfcp.params.ranges`: the named parameters' (mass, CM),
+    :data:`~bmfcp.params.ranges.LEAF_RANGES` by the leaf's name (``g``, ``wing_area``, ``span``,
+    ``thrust_max_n``...), a coefficient's under a model's ``coefficients``, the scaled or given
+    inertia tensor's principal moments and the control limits' by the control's kind; a leaf with
+    none declared keeps the aircraft's sign within a factor of 1000 of its value
+    (:func:`~bmfcp.params.ranges.relative_range`), and one whose value is 0 gives no scale: refused."""
+    from bmfcp.params import ranges
+    path = spec.paths[0]
+    name = spec.name
+    if path == ("mass",):
+        r = ranges.MASS_KG
+        return r.contains, r.allowed(name)
+    if path == ("x_cg_mac",):
+        r = ranges.MAC_FRACTION
+        return r.contains, r.allowed(name)
+    if path == ("inertia_b",):
+        J = np.asarray(aircraft.inertia_b, dtype=float)
+        ev = np.linalg.eigvalsh(J)
+        r = ranges.INERTIA_KGM2
+        if spec.mode == "scale":
+            def ok_scale(v):
+                v = np.asarray(v, dtype=float)
+                with np.errstate(invalid="ignore", over="ignore"):
+                    return (v > 0) & r.contains(v * ev[0]) & r.contains(v * ev[-1])
+            return ok_scale, (f"a factor > 0 that keeps the principal moments ({ev[0]:.6g} .. {ev[-1]:.6g} kg m^2) "
+                              f"within {r.allowed('I')}: {r.lo / ev[0]:.3g} .. {r.hi / ev[-1]:.3g}")
+
+        def ok_tensor(v):
+            v = np.asarray(v, dtype=float).reshape(-1, 3, 3)
+            out = np.zeros(len(v), dtype=bool)
+            for k, M in enumerate(v):
+                if not (np.all(np.isfinite(M)) and np.allclose(M, M.T, rtol=1e-9, atol=1e-12 * np.max(np.abs(M)))):
+                    continue
+                e = np.linalg.eigvalsh(M)
+                out[k] = e[0] > 0 and e[0] + e[1] >= e[2] * (1 - 1e-9) and bool(np.all(r.contains(e)))
+            return out
+        return ok_tensor, ("a symmetric, positive definite tensor whose principal moments satisfy the triangle "
+                           f"inequality, each within {r.allowed('I')}")
+    if path and path[0] == "controls":
+        kinds = np.asarray([u == "rad" for u in aircraft.control_units])
+        ang, sett = ranges.CONTROL_ANGLE_DEG.scaled(math.pi / 180.0, "rad"), ranges.CONTROL_SETTING
+
+        def ok_control(v):
+            v = np.asarray(v, dtype=float)
+            return np.where(kinds, ang.contains(v), sett.contains(v)) if v.shape[-1:] == kinds.shape else \
+                ang.contains(v) & sett.contains(v)
+        return ok_control, f"each control's limit or default as the file's: {ang.allowed()} for an angle, " \
+                           f"{sett.allowed()} for a setting"
+    strs = [seg for seg in path if isinstance(seg, str)]
+    for seg in reversed(strs[-2:]):           # the leaf's name (a named point: points_b.<name>)
+        if seg in ranges.LEAF_RANGES:
+            r = ranges.LEAF_RANGES[seg]
+            return r.contains, r.allowed(name)
+    if ranges.COEFFICIENT_SUBTREE in strs:
+        r = ranges.COEFFICIENT
+        return r.contains, r.allowed(name)
+    value = np.asarray(_walk(aircraft, path), dtype=float)
+    rel = [ranges.relative_range(x) for x in value.reshape(-1)]
+    if any(x is None for x in rel):
+        def ok_none(v):
+            return np.zeros(np.shape(v), dtype=bool)
+        return ok_none, ("a field with a declared range (docs/batch.md); this one has none and the aircraft's value "
+                         "is 0, which gives no scale for the fallback rule (within a factor of "
+                         f"{ranges.RELATIVE_FACTOR:g} of the aircraft's value, of its sign)")
+    lo = np.asarray([x.lo for x in rel]).reshape(value.shape)
+    hi = np.asarray([x.hi for x in rel]).reshape(value.shape)
+
+    def ok_rel(v):
+        v = np.asarray(v, dtype=float)
+        with np.errstate(invalid="ignore"):
+            return (v >= lo) & (v <= hi)
+    return ok_rel, rel[0].allowed(name) if value.size == 1 else (
+        f"no physical range is declared for this field: each element within a factor of {ranges.RELATIVE_FACTOR:g} "
+        f"of the aircraft's value {value.tolist()}, of its sign")
+
+
+def parameter_ok(aircraft: Aircraft, spec: ParamSpec):
+    """``(ok(values) -> (N,) bool, allowed text)``: :func:`parameter_check` per run, for values of
+    shape (N,) (one number per run, broadcast to the leaf's shape as :func:`with_parameters`
+    does) or (N, *leaf shape)."""
+    ok_fn, allowed = parameter_check(aircraft, spec)
+    leaf = tuple(_leaf_shapes(aircraft, spec)[0]) if spec.mode == "set" else ()
+
+    def ok(values):
+        v = np.atleast_1d(np.asarray(values, dtype=float))
+        if leaf and v.shape[1:] != leaf:
+            v = np.broadcast_to(v.reshape(v.shape[:1] + (1,) * len(leaf)), v.shape[:1] + leaf)
+        return np.asarray(ok_fn(v), dtype=bool).reshape(v.shape[0], -1).all(axis=1)
+    return ok, allowed
+
+
+def check_parameter_values(aircraft: Aircraft, spec: ParamSpec, values, *, field: str, first: int = 0):
+    """Refuse (InputError) values of a batch parameter (shape (N,) or (N, *leaf shape)) that leave
+    its range (:func:`parameter_check`, the aircraft file's), naming ``field``, the first run
+    (``first`` + its row) that would fly a bad value, the value and the range."""
+    ok_fn, allowed = parameter_ok(aircraft, spec)
+    v = np.atleast_1d(np.asarray(values, dtype=float))
+    ok = ok_fn(v)
+    if ok.all():
+        return
+    r = int(np.argmax(~ok))
+    x = float(v[r]) if v.ndim == 1 else v[r].tolist()
+    raise InputError(f"run {first + r} would fly {spec.name} = {x!r}, outside its range", field=field, value=x,
+                     allowed=allowed)
+
+
 def _leaf_shapes(aircraft, spec: ParamSpec):
     return [jnp.shape(_walk(aircraft, p)) for p in spec.paths]
 
@@ -235,6 +344,12 @@ def _initial_states(aircraft, initials, controls):
         bad = int(np.argwhere(~((h >= lo) & (h <= hi)))[0, 0])
         raise InputError("initial altitude outside the atmosphere model's range", field=f"initials[{bad}] (altitude)",
                          value=float(h[bad]), allowed=f"{lo:g} .. {hi:g} m ({src})")
+    from bmfcp.boundary.value_checks import check_controls, check_state
+    check_state(aircraft, c0, field="initials")            # speeds, rates, positions: params/ranges.py
+    if not np.all(np.isfinite(u0)):
+        bad = int(np.argwhere(~np.all(np.isfinite(u0), axis=1))[0, 0])
+        raise InputError("base controls must be finite", field=f"controls[{bad}]", value=u0[bad].tolist())
+    check_controls(aircraft, u0, field="controls")          # within the aircraft's limits
     return c0, u0
 
 
@@ -393,6 +508,7 @@ def simulate_batch(aircraft: Aircraft, initials, inputs=None, params=None, durat
                              allowed=f"(N,) or (N, {', '.join(map(str, leaf_shape))})")
         if not np.all(np.isfinite(arr)):
             raise InputError("parameter values must be finite", field=f"params.{name}")
+        check_parameter_values(aircraft, spec, arr, field=f"params.{name}")    # as the file's value: params/ranges.py
         arr = _broadcast_runs(arr, n, f"params.{name}")
         specs.append(spec)
         values.append(jnp.asarray(arr))
@@ -715,14 +831,25 @@ PARAM_FIELDS = {"mass_kg": "mass", "inertia_scale": "inertia_scale", "xcg_mac": 
 RUN_WIND_FIELDS = ("turbulence_seed",)
 
 
-def _refuse_draws(d: Dispersion, v, ok, allowed: str):
-    """InputError if any drawn value of dispersion ``d`` fails ``ok`` (how many, the worst one)."""
-    ok = np.asarray(ok, dtype=bool)
-    if not ok.all():
-        bad = np.asarray(v)[~ok]
-        raise InputError(f"the dispersion draws {bad.size} of {ok.size} values the model cannot fly "
-                         f"(e.g. {bad[np.argmax(np.abs(bad))]:g})", field="--disperse", value=f"{d.name}={d}",
-                         allowed=allowed)
+def _refuse_draws(d: Dispersion, v, ok, allowed: str, first: int = 0):
+    """InputError if dispersion ``d`` can leave the flyable range: ``ok(values) -> bool array``
+    says which values can be flown. A uniform's bounds are checked (its draws reach them), a
+    constant is its one value; a normal's support is unbounded, so its actual draws are checked:
+    the first bad one is named with its run index (``first`` + its position) and how many are bad."""
+    if d.kind == "uniform":
+        ends = np.array([d.a, d.b])
+        good = np.asarray(ok(ends), dtype=bool)
+        if not good.all():
+            x = float(ends[int(np.argmax(~good))])
+            raise InputError(f"the uniform draws values the model cannot fly: its bound {x:g} is outside the "
+                             "range (its draws reach it)", field="--disperse", value=f"{d.name}={d}", allowed=allowed)
+    v = np.asarray(v, dtype=float)
+    good = np.asarray(ok(v), dtype=bool)
+    if not good.all():
+        i = int(np.argmax(~good))
+        raise InputError(f"the dispersion draws {int((~good).sum())} of {good.size} values the model cannot fly "
+                         f"(the first: run {first + i} draws {v[i]:g})", field="--disperse",
+                         value=f"{d.name}={d}", allowed=allowed)
 
 
 def dispersible_names(aircraft) -> list[str]:
@@ -762,13 +889,13 @@ def draw_dispersions(aircraft, dispersions, seed, n, *, first=0) -> dict:
     units (degrees for angles; :func:`draw_values`: run k from :func:`run_generator`, or all
     from one ``numpy.random.Generator`` passed as ``seed``), and
     refuse, before anything is trimmed or flown, a name that cannot be dispersed, a name given
-    twice, and draws the model cannot fly: mass or inertia scale <= 0, Euler angles beyond
-    +-360 deg (theta +-90), alpha beyond +-180, beta +-90, airspeed < 0, a wind component over
+    twice, and draws the model cannot fly, checked as the file's or scenario's value would be
+    (:func:`_dispersion_check`: the ranges of :mod:`bmfcp.params.ranges` for mass, inertia,
+    speeds, rates, positions and the aircraft's fields by dotted path; Euler angles beyond
+    +-360 deg (theta +-90), alpha beyond +-180, beta +-90, a wind component over
     :data:`bmfcp.boundary.api.MAX_WIND_MPS`, an altitude outside the atmosphere model's range,
-    a control outside the aircraft's limits."""
-    from bmfcp.boundary.api import MAX_WIND_MPS
-    from bmfcp.boundary.scenario import control_limits
-    from bmfcp.environment.atmosphere import altitude_range
+    a control outside the aircraft's limits): a uniform's bounds, a constant's value, a
+    normal's actual draws (the first bad one named with its run index)."""
     from bmfcp.boundary import control_fields
     ctl_fields = control_fields.keys(aircraft)        # <name>_deg for an angle, <name> for a setting
     seen = set()
@@ -789,34 +916,52 @@ def draw_dispersions(aircraft, dispersions, seed, n, *, first=0) -> dict:
             resolve_parameter(aircraft, d.name)
     drawn = draw_values(dispersions, seed, n, first)
     for d in dispersions:
-        v = drawn[d.name]
-        if d.name == "mass_kg":
-            _refuse_draws(d, v, v > 0, "a mass > 0 kg")
-        elif d.name == "inertia_scale":
-            _refuse_draws(d, v, v > 0, "a factor > 0 (a negative or zero inertia cannot be flown)")
-        elif d.name in WIND_FIELDS:
-            _refuse_draws(d, v, np.abs(v) <= MAX_WIND_MPS, f"|{d.name}| <= {MAX_WIND_MPS:g} m/s")
-        elif d.name in RUN_WIND_FIELDS:
-            _refuse_draws(d, v, (v >= 0) & (v == np.floor(v)) & (v < 2.0 ** 53), "whole numbers >= 0")
-        elif d.name == "altitude_m":
-            lo, hi, src = altitude_range(aircraft)
-            _refuse_draws(d, v, (v >= lo) & (v <= hi), f"{lo:g} .. {hi:g} m ({src})")
-        elif d.name in EULER_FIELDS:
-            lim = 90.0 if d.name == "theta_deg" else 360.0
-            _refuse_draws(d, v, np.abs(v) <= lim, f"|{d.name}| <= {lim:g} deg")
-        elif d.name == "airspeed_mps":
-            _refuse_draws(d, v, v >= 0, "an airspeed >= 0 m/s")
-        elif d.name in AIR_FIELDS:
-            lim = 90.0 if d.name == "beta_deg" else 180.0
-            _refuse_draws(d, v, np.abs(v) <= lim, f"|{d.name}| <= {lim:g} deg")
-        elif d.name in ctl_fields:
-            k = ctl_fields[d.name]
-            name = aircraft.control_names[k]
-            lo, hi = control_limits(aircraft)
-            vr = np.radians(v) if control_fields.is_angle(aircraft, name) else v
-            _refuse_draws(d, v, (vr >= lo[k]) & (vr <= hi[k]),
-                          f"the aircraft's {name} limits, {control_fields.limits_text(aircraft, name)}")
+        ok, allowed = _dispersion_check(aircraft, d)
+        _refuse_draws(d, drawn[d.name], ok, allowed, first)
     return drawn
+
+
+def _dispersion_check(aircraft, d: Dispersion):
+    """``(ok(values) -> bool array, allowed text)`` of a dispersed name, in its unit (degrees
+    where it ends in ``_deg``/``_dps``): the range the file's or the scenario's value has
+    (:mod:`bmfcp.params.ranges`, the atmosphere's altitudes, the aircraft's control limits)."""
+    from bmfcp.boundary.api import MAX_WIND_MPS
+    from bmfcp.boundary.scenario import control_limits
+    from bmfcp.environment.atmosphere import altitude_range
+    from bmfcp.boundary import control_fields
+    from bmfcp.params import ranges
+    ctl_fields = control_fields.keys(aircraft)        # <name>_deg for an angle, <name> for a setting
+    name = d.name
+    if name in PARAM_FIELDS or "." in name:
+        spec = resolve_parameter(aircraft, PARAM_FIELDS.get(name, name))
+        return parameter_ok(aircraft, spec._replace(name=name))
+    rng = {"north_m": ranges.POSITION_M, "east_m": ranges.POSITION_M, "u_mps": ranges.SPEED_MPS,
+           "v_mps": ranges.SPEED_MPS, "w_mps": ranges.SPEED_MPS, "p_dps": ranges.RATE_DPS, "q_dps": ranges.RATE_DPS,
+           "r_dps": ranges.RATE_DPS, "airspeed_mps": ranges.AIRSPEED_MPS}.get(name)
+    if rng is not None:
+        return rng.contains, rng.allowed(name)
+    if name in WIND_FIELDS:
+        return (lambda v: np.abs(v) <= MAX_WIND_MPS), f"|{name}| <= {MAX_WIND_MPS:g} m/s"
+    if name in RUN_WIND_FIELDS:
+        return (lambda v: (v >= 0) & (v == np.floor(v)) & (v < 2.0 ** 53)), "whole numbers >= 0"
+    if name == "altitude_m":
+        lo, hi, src = altitude_range(aircraft)
+        return (lambda v: (v >= lo) & (v <= hi)), f"{lo:g} .. {hi:g} m ({src})"
+    if name in EULER_FIELDS:
+        lim = 90.0 if name == "theta_deg" else 360.0
+        return (lambda v: np.abs(v) <= lim), f"|{name}| <= {lim:g} deg"
+    if name in AIR_FIELDS:
+        lim = 90.0 if name == "beta_deg" else 180.0
+        return (lambda v: np.abs(v) <= lim), f"|{name}| <= {lim:g} deg"
+    k = ctl_fields[name]
+    cname = aircraft.control_names[k]
+    lo, hi = control_limits(aircraft)
+    angle = control_fields.is_angle(aircraft, cname)
+
+    def ok_control(v):
+        vr = np.radians(v) if angle else np.asarray(v)
+        return (vr >= lo[k]) & (vr <= hi[k])
+    return ok_control, f"the aircraft's {cname} limits, {control_fields.limits_text(aircraft, cname)}"
 
 
 def apply_drawn(aircraft, c0, u0, base_wind, drawn: dict, n):

@@ -60,11 +60,12 @@ from bmfcp.environment.airwake import HALF_MILE_M, CarrierAirwake, RangeTable, p
 from bmfcp.environment.ship import SEA_STATE_MOTION, Carrier, DeckGeometry, DeckMotion, sea_state_motion, wind_over_deck
 from bmfcp.forces.base import Force, FlightCondition, ResultantForce, Wrench
 from bmfcp.params.errors import InputError
+from bmfcp.params import ranges
 from bmfcp.params.schema import Table
 
 KIND = "carrier_airwake"
 LABEL = "deck"
-MAX_SHIP_SPEED_MPS = 25.0      # 48.6 kt: above any carrier's speed (a bound against typos, not a datum)
+MAX_SHIP_SPEED_MPS = ranges.SHIP_SPEED_MPS.hi      # 48.6 kt: above any carrier's speed (params/ranges.py)
 MAX_START_RANGE_M = 20000.0    # 10.8 nautical miles: beyond the final approach
 MAX_SEED = 2 ** 63 - 1
 SEA_STATES = (0,) + tuple(sorted(SEA_STATE_MOTION))

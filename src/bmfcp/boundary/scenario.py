@@ -95,6 +95,7 @@ from bmfcp.motion.inputs import Doublet, Hold, Ramp, Step, Table as TableSignal
 from bmfcp.motion.integrate import Event
 from bmfcp.motion.state import make_state
 from bmfcp.params.aircraft_file import read_earth_keys, read_wave_keys
+from bmfcp.params import ranges
 from bmfcp.params.errors import InputError
 from bmfcp.params.schema import Table, resolve_named_file
 
@@ -329,7 +330,7 @@ def flight_trim_arguments(t: Table, aircraft) -> dict:
     (speed > 0, |gamma| <= 90 deg, heading within one turn, throttle within its limits, altitude
     within the atmosphere model's range) before any trim starts."""
     from bmfcp.motion.trim import check_trim_arguments
-    speed = t.number("speed_mps", min_exclusive=0.0)
+    speed = t.number("speed_mps", range=ranges.TRIM_SPEED_MPS)
     gamma = math.radians(t.number("gamma_deg", default=0.0, min=-90.0, max=90.0))
     alt = t.number("altitude_m", default=0.0)
     heading = math.radians(t.number("heading_deg", default=0.0, min=-360.0, max=360.0))
@@ -478,8 +479,10 @@ def initial_condition(sc: Scenario, aircraft, trim_fn):
                              allowed='"trim" or "state" over a round Earth, or earth = "flat"')
         from bmfcp.motion.trim import trim_at_rest
         h0 = t.number("altitude_guess_m", default=0.5)
+        from bmfcp.motion.trim import check_altitude
+        check_altitude(aircraft, h0, field=t._field("altitude_guess_m"), file=t.file)
         th0 = math.radians(t.number("theta_guess_deg", default=1.0, min=-30.0, max=30.0))
-        heading = math.radians(t.number("heading_deg", default=0.0))
+        heading = math.radians(t.number("heading_deg", default=0.0, min=-360.0, max=360.0))
         if t.has("controls_trim") == t.has("controls") and (aircraft.n_controls or t.has("controls")):
             raise InputError("give either [initial.controls] or [initial.controls_trim]", file=t.file,
                              field="initial.controls")
@@ -497,7 +500,7 @@ def initial_condition(sc: Scenario, aircraft, trim_fn):
         if flight is not None:
             tp.extra["controls_from_trim"] = flight.to_dict()
         return tp, np.asarray(tp.state), np.asarray(tp.controls)
-    pos = t.vector("position_m")
+    pos = t.vector("position_m", range=ranges.POSITION_M)     # (down: the altitude range, below)
     eul_deg = t.vector("euler_deg")
     for k, (nm, lim) in enumerate((("phi", 360.0), ("theta", 90.0), ("psi", 360.0))):
         if abs(eul_deg[k]) > lim:
@@ -510,17 +513,18 @@ def initial_condition(sc: Scenario, aircraft, trim_fn):
                          allowed="velocity_body_mps = [u, v, w] (body axes) or velocity_ned_mps = [north, east, down], "
                                  "relative to the Earth [m/s]")
     if t.has("velocity_body_mps"):
-        vel = t.vector("velocity_body_mps")
+        vel = t.vector("velocity_body_mps", range=ranges.SPEED_MPS)
     else:                                    # NED -> body axes with the given attitude
         from bmfcp.coords import dcm_from_euler
-        vel = list(np.asarray(dcm_from_euler(*eul)) @ np.asarray(t.vector("velocity_ned_mps"), dtype=float))
+        vel = list(np.asarray(dcm_from_euler(*eul)) @ np.asarray(t.vector("velocity_ned_mps", range=ranges.SPEED_MPS),
+                                                                 dtype=float))
     if t.has("rates_dps") and t.has("inertial_rates_dps"):
         raise InputError("give either rates_dps or inertial_rates_dps", file=t.file, field=t._field("inertial_rates_dps"),
                          allowed="rates_dps: body rates relative to the local frame; inertial_rates_dps: relative to "
                                  "the inertial frame [deg/s, body axes]")
     inertial_rates = t.has("inertial_rates_dps")
     rates = [math.radians(x) for x in t.vector("inertial_rates_dps" if inertial_rates else "rates_dps",
-                                                default=[0.0, 0.0, 0.0])]
+                                                default=[0.0, 0.0, 0.0], range=ranges.RATE_DPS)]
     sub = t.numbers("substates", default=[0.0] * aircraft.forces.n_states)
     # every control of the aircraft (a table it may leave out when the aircraft has none)
     u = list(_controls_table(t.table("controls", required=bool(aircraft.n_controls)) or Table({}, t.file,
@@ -570,16 +574,18 @@ def input_signals(sc: Scenario, aircraft) -> dict:
             t.finish()
             out[name] = float(s.value)
             continue
+        travel = _travel(aircraft, name)        # an input swings the control by at most its full travel
         if kind == "step":
-            s = Step(t.number("t0_s", min=0.0), conv(t.number(amp_key)))
+            s = Step(t.number("t0_s", min=0.0), conv(t.number(amp_key, range=travel)))
         elif kind == "doublet":
-            s = Doublet(t.number("t0_s", min=0.0), t.number("width_s", min_exclusive=0.0), conv(t.number(amp_key)))
+            s = Doublet(t.number("t0_s", min=0.0), t.number("width_s", min_exclusive=0.0),
+                        conv(t.number(amp_key, range=travel)))
         elif kind == "ramp":
             t0 = t.number("t0_s", min=0.0)
-            s = Ramp(t0, t.number("t1_s", min_exclusive=t0), conv(t.number(amp_key)))
+            s = Ramp(t0, t.number("t1_s", min_exclusive=t0), conv(t.number(amp_key, range=travel)))
         else:
             times = t.numbers("times_s")
-            vals = t.numbers("values" + unit)
+            vals = t.numbers("values" + unit, range=travel)
             if len(times) != len(vals) or len(times) < 1 or any(b < a for a, b in zip(times, times[1:])):
                 raise InputError("times_s must be non-decreasing and as long as the values", file=t.file,
                                  field=t._field("times_s"), value=times)
@@ -591,6 +597,19 @@ def input_signals(sc: Scenario, aircraft) -> dict:
             s = Sum(prev, s)
         out[name] = s
     return out
+
+
+def _travel(aircraft, name: str):
+    """The range of an input's amplitude on control ``name``, in the file's unit (degrees for an
+    angle): at most the control's full travel either way (a larger swing leaves the limits from
+    any base value; the run then checks the base plus the input against them, api.make_schedule)."""
+    lo, hi = control_limits(aircraft)
+    k = aircraft.control_names.index(name)
+    span = float(hi[k] - lo[k])
+    if control_fields.is_angle(aircraft, name):
+        span = math.degrees(span)
+    unit = control_fields.suffix(aircraft, name).lstrip("_") or "1"
+    return ranges.Range(-span, span, unit, f"an input swings {name} by at most its full travel", symmetric=True)
 
 
 def wind_model(sc: Scenario):

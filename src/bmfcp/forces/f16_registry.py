@@ -24,6 +24,7 @@ from bmfcp.forces.base import Force
 from bmfcp.forces.propulsion_daveml import GEARINGS, POWER_LAGS, DaveMLEngine, DaveMLEngineNoLag
 from bmfcp.params import daveml
 from bmfcp.params.errors import InputError
+from bmfcp.params import ranges
 from bmfcp.params.schema import Table, data_path
 
 # slug ft^2 / s -> kg m^2 / s
@@ -71,8 +72,9 @@ def _geometry(t: Table, model) -> dict:
     (``reference_geometry``); each must be given somewhere, and both, where both give it, alike."""
     geo_file = reference_geometry(model)
     geo = {}
-    for key, field in (("wing_area", "wing_area_m2"), ("span", "span_m"), ("chord", "chord_m")):
-        v = t.number(field, required=False, min_exclusive=0.0)
+    for key, field, lim in (("wing_area", "wing_area_m2", ranges.AREA_M2), ("span", "span_m", ranges.LENGTH_M),
+                            ("chord", "chord_m", ranges.LENGTH_M)):
+        v = t.number(field, required=False, range=lim)
         f = geo_file[key]
         if v is None and f is None:
             raise InputError("missing required field (the model file does not give it either)", file=t.file,
@@ -104,10 +106,10 @@ def build_daveml_body_aero(t: Table, base: Path) -> Force:
                          "(this table keeps moment_reference_mac, where the model's moments are given)",
                          file=t.file, field=t._field("cg_mac"), value=t.raw("cg_mac"),
                          allowed="[mass] cg_mac = <fraction of the MAC, positive aft>")
-    x_mrc = t.number("moment_reference_mac", required=False)
+    x_mrc = t.number("moment_reference_mac", required=False, range=ranges.MAC_FRACTION)
     return BodyAxisCoefficientAero(
         DaveMLBodyCoefficients(model, inputs), **geo, x_mrc_mac=x_mrc,
-        reference_point_b=t.vector("reference_point_m", default=[0.0, 0.0, 0.0]),
+        reference_point_b=t.vector("reference_point_m", default=[0.0, 0.0, 0.0], range=ranges.BODY_POSITION_M),
         atmosphere=_atmosphere(t), label=t.string("label", default="aero") or "aero")
 
 
@@ -133,7 +135,7 @@ def build_daveml_engine(t: Table, base: Path) -> Force:
     lag = t.string("power_lag", default="stevens_lewis", choices=POWER_LAGS)
     cls = DaveMLEngine if lag == "stevens_lewis" else DaveMLEngineNoLag
     try:
-        return cls(model, inputs, r_thrust_b=t.vector("position_m", default=[0.0, 0.0, 0.0]),
+        return cls(model, inputs, r_thrust_b=t.vector("position_m", default=[0.0, 0.0, 0.0], range=ranges.BODY_POSITION_M),
                             angular_momentum_b=h,
                             gearing=t.string("throttle_gearing", default="stevens_lewis", choices=GEARINGS),
                             throttle_control=t.string("throttle_control", default="throttle"),

@@ -43,6 +43,7 @@ import jax.numpy as jnp
 from bmfcp.forces.base import FlightCondition, Force, Wrench
 from bmfcp.forces.propulsion import RHO_SL, thrust_wrench
 from bmfcp.params.errors import InputError
+from bmfcp.params import ranges
 
 
 def disk_velocity(V, c, iterations: int = 30):
@@ -118,14 +119,15 @@ def build_propeller(t, base: Path) -> Force:
         raise InputError("a control input name is a word of letters, digits and _", file=t.file,
                          field=t._field("throttle_control"), value=name, allowed="e.g. throttle, throttle_1")
     return PropellerEngine(
-        power_max_w=t.number("power_max_w", min_exclusive=0.0),
-        diameter_m=t.number("diameter_m", min_exclusive=0.0, max=10.0),
-        efficiency=t.number("efficiency", default=0.8, min=0.3, max=1.0),
-        idle_fraction=t.number("idle_fraction", default=0.05, min=0.0, max=0.5),
-        lapse_exponent=t.number("lapse_exponent", default=1.0, min=0.0, max=2.0),
-        count=t.number("count", default=1.0, min=1.0, max=16.0),
-        r_eng_b=t.vector("position_m", default=[0.0, 0.0, 0.0]),
-        installation_angle=math.radians(t.number("installation_angle_deg", default=0.0, min=-45, max=45)),
+        power_max_w=t.number("power_max_w", min_exclusive=0.0, range=ranges.POWER_W),
+        diameter_m=t.number("diameter_m", max=10.0, range=ranges.LENGTH_M),
+        efficiency=t.number("efficiency", default=0.8, range=ranges.PROPELLER_EFFICIENCY),
+        idle_fraction=t.number("idle_fraction", default=0.05, range=ranges.IDLE_FRACTION),
+        lapse_exponent=t.number("lapse_exponent", default=1.0, range=ranges.LAPSE_EXPONENT),
+        count=t.number("count", default=1.0, range=ranges.ENGINE_COUNT),
+        r_eng_b=t.vector("position_m", default=[0.0, 0.0, 0.0], range=ranges.BODY_POSITION_M),
+        installation_angle=math.radians(t.number("installation_angle_deg", default=0.0,
+                                                 range=ranges.INSTALLATION_ANGLE_DEG)),
         throttle_control=name,
         label=t.string("label", default="engine") or "engine",
     )

@@ -20,6 +20,7 @@ from bmfcp.forces.base import Force, ResultantForce
 from bmfcp.forces.gravity import UniformGravity
 from bmfcp.forces.propulsion import Engine
 from bmfcp.params.errors import InputError
+from bmfcp.params import ranges
 from bmfcp.params.schema import Table, data_path
 
 import jax.numpy as jnp
@@ -41,9 +42,9 @@ def _gravity(t: Table, base: Path) -> Force:
 
 
 def _reference(t: Table):
-    return dict(wing_area=t.number("wing_area_m2", min_exclusive=0.0), span=t.number("span_m", min_exclusive=0.0),
-                chord=t.number("chord_m", min_exclusive=0.0),
-                r_ref_b=t.vector("reference_point_m", default=[0.0, 0.0, 0.0]))
+    return dict(wing_area=t.number("wing_area_m2", range=ranges.AREA_M2), span=t.number("span_m", range=ranges.LENGTH_M),
+                chord=t.number("chord_m", range=ranges.LENGTH_M),
+                r_ref_b=t.vector("reference_point_m", default=[0.0, 0.0, 0.0], range=ranges.BODY_POSITION_M))
 
 
 def _f18_aero(t: Table, base: Path) -> Force:
@@ -56,14 +57,13 @@ def _f18_aero(t: Table, base: Path) -> Force:
     cfg = t.table("configuration", required=False)
     inc = dict(delta_CL=0.0, delta_CD=0.0, delta_Cm=0.0)
     if cfg is not None:
-        inc = dict(delta_CL=cfg.number("delta_CL", default=0.0), delta_CD=cfg.number("delta_CD", default=0.0),
-                   delta_Cm=cfg.number("delta_Cm", default=0.0))
+        inc = {k: cfg.number(k, default=0.0, range=ranges.COEFFICIENT) for k in ("delta_CL", "delta_CD", "delta_Cm")}
         cfg.string("name", default="clean")
         cfg.finish()
     from bmfcp.forces.aero.f18_polynomial import configuration_inputs   # flaps, gear as control inputs
     coeffs = ChakrabortyF18Coefficients(
         poly={k: [jnp.asarray(c) for c in v] for k, v in poly.items() if k in F18_TERMS},
-        Cl_dd=t.number("Cl_differential_elevator_per_rad"), **inc,
+        Cl_dd=t.number("Cl_differential_elevator_per_rad", range=ranges.COEFFICIENT), **inc,
         **configuration_inputs(t.table("configuration_inputs", required=False)))
     return Aerodynamics(coeffs, **ref)
 
@@ -74,18 +74,19 @@ def _derivative_aero(t: Table, base: Path) -> Force:
     vals = {}
     for name in DERIV_NAMES:
         if d.has(name):
-            vals[name] = d.number(name)
+            vals[name] = d.number(name, range=ranges.COEFFICIENT)
     d.finish()
     return Aerodynamics(StabilityDerivativeCoefficients(**vals), **ref)
 
 
 def _engine(t: Table, base: Path) -> Force:
-    tmax = t.number("thrust_max_n", min_exclusive=0.0)
-    tidle = t.number("thrust_idle_n", default=0.0, min=0.0, max=tmax)
+    tmax = t.number("thrust_max_n", min_exclusive=0.0, range=ranges.THRUST_N)
+    tidle = t.number("thrust_idle_n", default=0.0, max=tmax, range=ranges.THRUST_N)
     return Engine(thrust_max_n=tmax, thrust_idle_n=tidle,
-                  lapse_exponent=t.number("lapse_exponent", default=0.7, min=0.0, max=2.0),
-                  r_eng_b=t.vector("position_m", default=[0.0, 0.0, 0.0]),
-                  installation_angle=math.radians(t.number("installation_angle_deg", default=0.0, min=-45, max=45)),
+                  lapse_exponent=t.number("lapse_exponent", default=0.7, range=ranges.LAPSE_EXPONENT),
+                  r_eng_b=t.vector("position_m", default=[0.0, 0.0, 0.0], range=ranges.BODY_POSITION_M),
+                  installation_angle=math.radians(t.number("installation_angle_deg", default=0.0,
+                                                           range=ranges.INSTALLATION_ANGLE_DEG)),
                   throttle_control=t.string("throttle_control", default="throttle"),
                   label=t.string("label", default="engine") or "engine")
 
@@ -250,14 +251,14 @@ def _daveml_wind_aero(t: Table, base: Path) -> Force:
                 raise InputError("not a coefficient output of the DAVE-ML model that this force reads",
                                  file=t.file, field=st._field(name),
                                  allowed=", ".join(k for k in WIND_MODEL_OUTPUTS if k in model.outputs))
-            fixed[name] = st.number(name)
+            fixed[name] = st.number(name, range=ranges.COEFFICIENT)
         st.ignore("source", "note")
         st.finish()
     geo = _geometry(t, model)
     return BodyAxisCoefficientAero(
         DaveMLWindCoefficients(model, inputs, fixed), **geo,
-        x_mrc_mac=t.number("moment_reference_mac", required=False),
-        reference_point_b=t.vector("reference_point_m", default=[0.0, 0.0, 0.0]),
+        x_mrc_mac=t.number("moment_reference_mac", required=False, range=ranges.MAC_FRACTION),
+        reference_point_b=t.vector("reference_point_m", default=[0.0, 0.0, 0.0], range=ranges.BODY_POSITION_M),
         atmosphere=_atmosphere(t), label=t.string("label", default="aero") or "aero")
 
 

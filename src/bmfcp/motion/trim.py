@@ -158,6 +158,14 @@ def check_trim_arguments(aircraft: Aircraft, *, speed, gamma=0.0, altitude=0.0, 
     if out["speed"] <= 0.0:
         raise _input_error("the trim speed must be positive", file=file, field=_label("speed", fields),
                            value=out["speed"], allowed="> 0 m/s")
+    from bmfcp.params import ranges      # the quantities' ranges, one table (params/ranges.py)
+    ranges.TRIM_SPEED_MPS.check(out["speed"], file=file, field=_label("speed", fields), name=_label("speed", fields))
+    for nm in ("turn_rate", "pitch_rate"):
+        if out[nm] is not None and not ranges.RATE_RADPS.contains(out[nm]):
+            label = _label(nm, fields)
+            rng = ranges.RATE_DPS if _in_degrees(label) else ranges.RATE_RADPS
+            raise _input_error("out of range", file=file, field=label, value=_show(nm, out[nm], fields),
+                               allowed=rng.allowed(label))
     if out["turn_rate"] is not None and out["bank"] is not None:
         raise _input_error("give a turn rate or a bank angle, not both", file=file,
                            field=f"{_label('turn_rate', fields)}/{_label('bank', fields)}")

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from bmfcp.params import ranges
 from bmfcp.params.errors import InputError
 from bmfcp.params.schema import (DATA_DIR, DATA_PREFIX, Table, resolve_data_path, resolve_named_file,
                                  expand_user, toml_key)
@@ -60,12 +61,14 @@ def _control(ct: Table, cname: str, fname: str) -> ControlSpec:
                          "setting such as a throttle), one pair", file=fname, field=ct.path,
                          allowed="min_deg and max_deg, or min and max")
     if angle:
-        lo, hi = math.radians(ct.number("min_deg")), math.radians(ct.number("max_deg"))
-        default = math.radians(ct.number("default_deg", default=0.0))
+        lim = ranges.CONTROL_ANGLE_DEG
+        lo, hi = math.radians(ct.number("min_deg", range=lim)), math.radians(ct.number("max_deg", range=lim))
+        default = math.radians(ct.number("default_deg", default=0.0, range=lim))
         unit, dkey = "rad", "default_deg"
     else:
-        lo, hi = ct.number("min"), ct.number("max")
-        default = ct.number("default", default=lo if lo > 0.0 or hi < 0.0 else 0.0)
+        lim = ranges.CONTROL_SETTING
+        lo, hi = ct.number("min", range=lim), ct.number("max", range=lim)
+        default = ct.number("default", default=lo if lo > 0.0 or hi < 0.0 else 0.0, range=lim)
         unit, dkey = "1", "default"
     if not lo < hi:
         raise InputError("control lower limit must be below the upper limit", file=fname, field=ct.path,
@@ -84,7 +87,7 @@ def _control(ct: Table, cname: str, fname: str) -> ControlSpec:
             if not inp.isidentifier():
                 raise InputError("a force-model input name is a word of letters, digits and _", file=fname,
                                  field=dt._field(inp))
-            drives[inp] = dt.number(inp)
+            drives[inp] = dt.number(inp, range=ranges.MIXER_GAIN)
             if drives[inp] == 0.0:
                 raise InputError("a gain of 0 drives nothing (leave the input out)", file=fname,
                                  field=dt._field(inp), value=0.0)
@@ -93,7 +96,7 @@ def _control(ct: Table, cname: str, fname: str) -> ControlSpec:
             raise InputError("drives names no force-model input", file=fname, field=dt.path,
                              allowed="e.g. drives = { elevator = 0.5, elevator_differential = 0.5 }")
     axis = ct.string("trim", default="", choices=set(TRIM_AXES) | {"none", ""})
-    gain = ct.number("trim_gain", default=1.0)
+    gain = ct.number("trim_gain", default=1.0, range=ranges.MIXER_GAIN)
     if gain == 0.0:
         raise InputError("a trim gain of 0 moves nothing", file=fname, field=ct._field("trim_gain"), value=0.0,
                          allowed="a nonzero number (the deflection per unit of the axis's trim unknown)")
@@ -158,30 +161,46 @@ def _inertia(t: Table) -> np.ndarray:
         ok = isinstance(M, list) and len(M) == 3 and all(isinstance(r, list) and len(r) == 3 for r in M)
         if not ok or any(isinstance(x, bool) or not isinstance(x, (int, float)) for r in M for x in r):
             raise InputError("must be a 3x3 array of numbers", file=f, field=t._field("tensor_kgm2"), value=M)
-        J = np.array(M, dtype=float)
+        try:
+            J = np.array(M, dtype=float)
+        except OverflowError:        # an integer beyond float64
+            raise InputError("must be finite", file=f, field=t._field("tensor_kgm2"), value=M) from None
         if not np.all(np.isfinite(J)):
             raise InputError("must be finite", file=f, field=t._field("tensor_kgm2"), value=M)
+        for i, j in zip(*np.nonzero(~ranges.PRODUCT_OF_INERTIA_KGM2.contains(J))):
+            ranges.PRODUCT_OF_INERTIA_KGM2.check(J[i, j], file=f, field=f"{t._field('tensor_kgm2')}[{i}][{j}]",
+                                                 name="J[i][j]")
         if not np.allclose(J, J.T, rtol=1e-9, atol=1e-12 * np.max(np.abs(J))):
             raise InputError("inertia tensor is not symmetric", file=f, field=t._field("tensor_kgm2"),
                              value=M, allowed="J[i][j] == J[j][i]")
     else:
-        Ixx = t.number("Ixx_kgm2", min_exclusive=0.0)
-        Iyy = t.number("Iyy_kgm2", min_exclusive=0.0)
-        Izz = t.number("Izz_kgm2", min_exclusive=0.0)
+        Ixx = t.number("Ixx_kgm2", range=ranges.INERTIA_KGM2)
+        Iyy = t.number("Iyy_kgm2", range=ranges.INERTIA_KGM2)
+        Izz = t.number("Izz_kgm2", range=ranges.INERTIA_KGM2)
         # products of inertia as integrals (Ixz = int x z dm), the tensor carries them negated
-        Ixz = t.number("Ixz_kgm2", default=0.0)
-        Ixy = t.number("Ixy_kgm2", default=0.0)
-        Iyz = t.number("Iyz_kgm2", default=0.0)
+        Ixz = t.number("Ixz_kgm2", default=0.0, range=ranges.PRODUCT_OF_INERTIA_KGM2)
+        Ixy = t.number("Ixy_kgm2", default=0.0, range=ranges.PRODUCT_OF_INERTIA_KGM2)
+        Iyz = t.number("Iyz_kgm2", default=0.0, range=ranges.PRODUCT_OF_INERTIA_KGM2)
         J = np.array([[Ixx, -Ixy, -Ixz], [-Ixy, Iyy, -Iyz], [-Ixz, -Iyz, Izz]])
-    ev = np.linalg.eigvalsh(J)
+    check_inertia_tensor(J, file=f, field=t.path)
+    return J
+
+
+def check_inertia_tensor(J, *, file=None, field="inertia"):
+    """Refuse an inertia tensor [kg m^2] no real body has: not positive definite, principal
+    moments that violate the triangle inequality, or outside :data:`ranges.INERTIA_KGM2`
+    (the file's tensor, and a batch's dispersed one: ``inertia_scale``, ``inertia_b``)."""
+    ev = np.linalg.eigvalsh(np.asarray(J, dtype=float))
     if ev[0] <= 0:
-        raise InputError("inertia tensor is not positive definite", file=f, field=t.path,
+        raise InputError("inertia tensor is not positive definite", file=file, field=field,
                          value=[float(x) for x in ev], allowed="all principal moments > 0")
     a, b, c = ev
     if a + b < c * (1 - 1e-9):
         raise InputError("principal moments violate the triangle inequality (no real body has them)",
-                         file=f, field=t.path, value=[float(x) for x in ev], allowed="I1 + I2 >= I3")
-    return J
+                         file=file, field=field, value=[float(x) for x in ev], allowed="I1 + I2 >= I3")
+    if not np.all(ranges.INERTIA_KGM2.contains(ev)):
+        raise InputError("a principal moment of inertia out of range", file=file, field=field,
+                         value=[float(x) for x in ev], allowed=ranges.INERTIA_KGM2.allowed("I"))
 
 
 def _merge(base, over, file, path=""):
@@ -299,7 +318,7 @@ def read_earth_keys(etab) -> dict:
     if kind is not None:
         out["earth"] = kind
     round_keys = (("latitude_deg", dict(min=-90.0, max=90.0)), ("longitude_deg", dict(min=-180.0, max=180.0)),
-                  ("earth_rotation_radps", dict(min=0.0, max=1e-3)), ("sphere_radius_m", dict(min_exclusive=0.0)))
+                  ("earth_rotation_radps", dict(min=0.0, max=1e-3)), ("sphere_radius_m", dict(range=ranges.EARTH_RADIUS_M)))
     for key, lim in round_keys:
         v = etab.number(key, required=False, **lim)
         if v is None:
@@ -374,7 +393,7 @@ def read_wave_keys(etab) -> dict:
         if sn is not None:
             out["spreading_n"] = sn
     out["from_deg"] = w.number("from_deg", default=0.0, min=-360.0, max=360.0)
-    depth = w.number("depth_m", required=False, min_exclusive=0.0)
+    depth = w.number("depth_m", required=False, range=ranges.WATER_DEPTH_M)
     if depth is not None:
         out["depth_m"] = depth
     w.finish()
@@ -399,10 +418,10 @@ def load_spec(name_or_path, overrides=()) -> AircraftSpec:
                          allowed="a name such as \"f18harv\"")
     description = top.string("description", default="")
     mass = top.table("mass")
-    mass_kg = mass.number("mass_kg", min_exclusive=0.0)
+    mass_kg = mass.number("mass_kg", range=ranges.MASS_KG)
     # the CM along the MAC, a fraction of it from its leading edge, positive aft (read by force
     # models whose moment reference is placed along the MAC: the F-16's DAVE-ML aerodynamics)
-    cg_mac = mass.number("cg_mac", required=False, min=-1.0, max=2.0)
+    cg_mac = mass.number("cg_mac", required=False, range=ranges.MAC_FRACTION)
     mass.finish()
     J = _inertia(inertia := top.table("inertia"))
     inertia.finish()
@@ -425,15 +444,15 @@ def load_spec(name_or_path, overrides=()) -> AircraftSpec:
             if not pname.endswith("_m"):
                 raise InputError("point names end in _m (body axes from the CM, metres)", file=fname,
                                  field=f"points.{pname}")
-            points[pname[:-2]] = ptab.vector(pname)
+            points[pname[:-2]] = ptab.vector(pname, range=ranges.BODY_POSITION_M)
         ptab.finish()
 
     ref = {}
     rtab = top.table("reference", required=False)
     if rtab is not None:
-        for key in ("wing_area_m2", "span_m", "chord_m"):
+        for key, lim in (("wing_area_m2", ranges.AREA_M2), ("span_m", ranges.LENGTH_M), ("chord_m", ranges.LENGTH_M)):
             if rtab.has(key):
-                ref[key] = rtab.number(key, min_exclusive=0.0)
+                ref[key] = rtab.number(key, range=lim)
         for key in ("alpha_min_deg", "alpha_max_deg"):
             if rtab.has(key):
                 ref[key] = rtab.number(key, min=-180.0, max=180.0)
@@ -451,18 +470,18 @@ def load_spec(name_or_path, overrides=()) -> AircraftSpec:
     etab = top.table("environment", required=False)
     if etab is not None:
         env["atmosphere"] = etab.string("atmosphere", default="us1976", choices={"us1976", "stevens_lewis"})
-        env["delta_temperature_k"] = etab.number("delta_temperature_k", default=0.0, min=-80.0, max=80.0)
+        env["delta_temperature_k"] = etab.number("delta_temperature_k", default=0.0, range=ranges.DELTA_TEMPERATURE_K)
         if env["atmosphere"] != "us1976" and env["delta_temperature_k"] != 0.0:
             raise InputError("a temperature offset applies to the us1976 atmosphere only", file=fname,
                              field="environment.delta_temperature_k", value=env["delta_temperature_k"])
-        env["water_density_kgm3"] = etab.number("water_density_kgm3", default=1025.0, min=900.0, max=1100.0)
+        env["water_density_kgm3"] = etab.number("water_density_kgm3", default=1025.0, range=ranges.WATER_DENSITY_KGM3)
         # level ground [m above mean sea level]; finite here, within the atmosphere models' altitude
         # range where the aircraft is assembled (boundary/assembly.py: the models live there)
         terrain = etab.number("terrain_elevation_m", required=False)
         if terrain is not None:
             env["terrain_elevation_m"] = terrain
         # the uniform gravitational acceleration [m/s^2] (default: standard gravity, 9.80665)
-        g = etab.number("gravity_mps2", required=False, min_exclusive=0.0)
+        g = etab.number("gravity_mps2", required=False, range=ranges.GRAVITY_MPS2)
         if g is not None:
             env["gravity_mps2"] = g
         env.update(read_earth_keys(etab))

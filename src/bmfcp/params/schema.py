@@ -80,6 +80,17 @@ def data_path(t: "Table", key: str, base: Path, what: str) -> Path:
     return path
 
 
+def _floats(values) -> list:
+    """Numbers as floats; a TOML integer beyond float64 (10**400) as an infinity."""
+    out = []
+    for x in values:
+        try:
+            out.append(float(x))
+        except OverflowError:
+            out.append(math.copysign(math.inf, x))
+    return out
+
+
 _BARE_KEY = re.compile(r"[A-Za-z0-9_-]+\Z")
 
 
@@ -113,7 +124,10 @@ class Table:
             return default
         return self.data[key]
 
-    def number(self, key, *, default=None, required=True, min=None, max=None, min_exclusive=None):
+    def number(self, key, *, default=None, required=True, min=None, max=None, min_exclusive=None, range=None):
+        """The number at ``key`` as a float: finite, within ``min``/``max``/``min_exclusive`` (the
+        field's own domain) and within ``range``, a :class:`bmfcp.params.ranges.Range` (the
+        quantity's physical range, with its reason in the message)."""
         if default is not None:
             required = False
         v = self._get(key, default, required)
@@ -121,9 +135,14 @@ class Table:
             return None
         if isinstance(v, bool) or not isinstance(v, (int, float)):
             raise InputError("must be a number", file=self.file, field=self._field(key), value=v)
-        v = float(v)
+        try:
+            v = float(v)
+        except OverflowError:        # a TOML integer beyond float64 (10**400)
+            v = math.copysign(math.inf, v)
         if not math.isfinite(v):
             raise InputError("must be finite", file=self.file, field=self._field(key), value=v)
+        if range is not None:
+            range.check(v, file=self.file, field=self._field(key), name=toml_key(key))
         if min is not None and v < min:
             raise InputError("out of range", file=self.file, field=self._field(key), value=v, allowed=f">= {min}")
         if min_exclusive is not None and v <= min_exclusive:
@@ -144,7 +163,9 @@ class Table:
             raise InputError("unknown value", file=self.file, field=self._field(key), value=v, allowed=", ".join(sorted(choices)))
         return v
 
-    def vector(self, key, n=3, *, default=None, required=True):
+    def vector(self, key, n=3, *, default=None, required=True, range=None):
+        """A list of ``n`` finite numbers, each within ``range`` (a
+        :class:`bmfcp.params.ranges.Range`) where one is given."""
         if default is not None:
             required = False
         v = self._get(key, default, required)
@@ -153,12 +174,15 @@ class Table:
         if (not isinstance(v, (list, tuple)) or len(v) != n
                 or any(isinstance(x, bool) or not isinstance(x, (int, float)) for x in v)):
             raise InputError(f"must be a list of {n} numbers", file=self.file, field=self._field(key), value=v)
-        if not all(math.isfinite(float(x)) for x in v):
+        out = _floats(v)
+        if not all(math.isfinite(x) for x in out):
             raise InputError("must be finite", file=self.file, field=self._field(key), value=v)
-        return [float(x) for x in v]
+        self._in_range(key, out, range)
+        return out
 
-    def numbers(self, key, *, required=True, default=None):
-        """A list of numbers of any length."""
+    def numbers(self, key, *, required=True, default=None, range=None):
+        """A list of numbers of any length (each within ``range`` where one is given: then
+        finite too)."""
         if default is not None:
             required = False
         v = self._get(key, default, required)
@@ -166,7 +190,15 @@ class Table:
             return None
         if not isinstance(v, (list, tuple)) or any(isinstance(x, bool) or not isinstance(x, (int, float)) for x in v):
             raise InputError("must be a list of numbers", file=self.file, field=self._field(key), value=v)
-        return [float(x) for x in v]
+        out = _floats(v)
+        self._in_range(key, out, range)
+        return out
+
+    def _in_range(self, key, values, range):
+        if range is None:
+            return
+        for i, x in enumerate(values):
+            range.check(x, file=self.file, field=f"{self._field(key)}[{i}]", name=f"{toml_key(key)}[{i}]")
 
     def table(self, key, *, required=True) -> "Table | None":
         v = self._get(key, None, required)

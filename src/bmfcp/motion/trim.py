@@ -664,10 +664,6 @@ def _round_earth_trim(aircraft: Aircraft, a: dict, **kw) -> TrimPoint:
 
 #: the axes a longitudinal trim solves, with the pitch attitude
 LONGITUDINAL_AXES = ("pitch", "thrust")
-#: the largest Earth-relative speed a longitudinal trim takes [m/s]: the bound of every speed bmfcp
-#: accepts (``bmfcp.params.ranges.SPEED_MPS``: above the fastest air-breathing flight, the X-43A's
-#: 3.0 km/s, and about half the orbital speed)
-LONGITUDINAL_SPEED_LIMIT = 4000.0
 
 
 def check_longitudinal_arguments(aircraft: Aircraft, *, velocity_ned, altitude, heading=None, fields=None,
@@ -692,14 +688,14 @@ def check_longitudinal_arguments(aircraft: Aircraft, *, velocity_ned, altitude, 
     v = np.asarray(velocity_ned, dtype=float)
     if not np.all(np.isfinite(v)):
         raise _input_error("must be finite", file=file, field=label, value=v.tolist(), allowed=allowed)
-    if np.max(np.abs(v)) > LONGITUDINAL_SPEED_LIMIT:        # (before the norm: no overflow)
-        raise _input_error("a velocity component is out of range", file=file, field=label, value=v.tolist(),
-                           allowed=f"|component| <= {LONGITUDINAL_SPEED_LIMIT:g} m/s (above the fastest "
-                                   "air-breathing flight, the X-43A's 3.0 km/s)")
+    from bmfcp.params import ranges      # the quantities' ranges, one table (params/ranges.py)
+    for i, x in enumerate(v):            # each component first: no overflow in the norm
+        ranges.SPEED_MPS.check(x, file=file, field=label, name=f"{label}[{i}]", shown=v.tolist())
     speed = float(np.linalg.norm(v))
-    if not 0.0 < speed <= LONGITUDINAL_SPEED_LIMIT:
-        raise _input_error("the trim speed must be positive and at most the fastest flight's bound", file=file,
-                           field=label, value=v.tolist(), allowed=f"0 < |v| <= {LONGITUDINAL_SPEED_LIMIT:g} m/s")
+    if speed <= 0.0:
+        raise _input_error("the trim speed must be positive", file=file, field=label, value=v.tolist(),
+                           allowed="|v| > 0 m/s")
+    ranges.TRIM_SPEED_MPS.check(speed, file=file, field=label, name=f"|{label}|", shown=v.tolist())
     horizontal = math.hypot(v[0], v[1])
     if heading is None:
         if horizontal <= 1e-9 * speed:

@@ -53,6 +53,51 @@ MAX_SEED = 2 ** 63 - 1
 #: the largest gust grid (points): 2^22 points of six float64 channels is 200 MB
 MAX_GRID_POINTS = 2 ** 22
 MAX_HEIGHT_M = 80000.0 * FT          # the top of MIL-F-8785C Figure 7
+#: the airspeed of the frozen field's traversal [m/s]: a trim speed's range (params/ranges.py
+#: TRIM_SPEED_MPS: > 0, below 4 km/s, above the fastest air-breathing flight)
+from bmfcp.params.ranges import LENGTH_M, TRIM_SPEED_MPS  # noqa: E402
+
+MAX_AIRSPEED_MPS = TRIM_SPEED_MPS.hi
+#: the wing span of the rotary gusts [m]: a size's range (params/ranges.py LENGTH_M: 1 mm .. 1 km)
+MIN_SPAN_M, MAX_SPAN_M = LENGTH_M.lo, LENGTH_M.hi
+#: the grid covers this many travel times L / V of the largest scale length (TurbulenceSpec.grid_points)
+_SCALE_LENGTHS = 256.0
+
+
+def check_grid(params, *, airspeed_mps, duration_s, dt_s, layers=1, file=None, fields, max_dt_s=math.inf):
+    """Refuse, before the gusts are drawn, a gust grid of more than :data:`MAX_GRID_POINTS`
+    points (all ``layers``), naming what makes it large: the record (``duration_s / dt_s``) or
+    the 256 travel times ``L / V`` of the largest scale length it must also cover (a slow
+    airspeed); ``params``: the TurbulenceParameters of each layer; ``fields``: the names of
+    "airspeed", "dt" and "duration" to report; ``max_dt_s``: the longest step allowed (a longer
+    one is not offered as the way out). Returns the grid's size (the power of two of
+    :meth:`~bmfcp.environment.turbulence.TurbulenceSpec.grid_points`), computed in floating point
+    so that no size overflows."""
+    L = max(max(p.L_u_m, p.L_v_m, p.L_w_m) for p in params)
+    t_scale = _SCALE_LENGTHS * L / airspeed_mps
+    T = max(duration_s, t_scale)
+    steps = T / dt_s + 1.0
+    k = math.ceil(math.log2(steps)) if math.isfinite(steps) and steps < 2.0 ** 1000 else math.inf
+    n = 2.0 ** max(k, 4) if math.isfinite(k) else math.inf
+    if n * layers <= MAX_GRID_POINTS:
+        return int(n)
+    per_layer = MAX_GRID_POINTS // layers
+    most = float(1 << (per_layer.bit_length() - 1)) - 1.0        # T / dt + 1 <= the largest power of two
+    asked = (f"{n * layers:.3g}" if n * layers < 1e300 else "over 1e300") + " points asked" \
+        + (f" over {layers} heights" if layers > 1 else "")
+    longer_dt = t_scale / most
+    if t_scale >= duration_s:
+        raise InputError(f"the gust grid would be too large: it must cover {_SCALE_LENGTHS:g} travel times of the "
+                         f"largest scale length, {_SCALE_LENGTHS:g} L / V = {t_scale:.3g} s (L = {L:.4g} m)",
+                         file=file, field=f"{fields['airspeed']}/{fields['dt']}", value=airspeed_mps,
+                         allowed=f"at most {MAX_GRID_POINTS} grid points ({asked}): {fields['airspeed']} >= "
+                                 f"{_SCALE_LENGTHS * L / (dt_s * most):.3g} m/s at this {fields['dt']} "
+                                 f"({dt_s:g} s)" + (f", or {fields['dt']} >= {longer_dt:.3g} s"
+                                                    if longer_dt <= max_dt_s else ""))
+    raise InputError("the gust grid would be too large: too many steps in the record", file=file,
+                     field=fields["dt"], value=dt_s,
+                     allowed=f"at most {MAX_GRID_POINTS} grid points ({asked}): {fields['dt']} >= "
+                             f"{duration_s / most:.3g} s, or a shorter {fields['duration']} ({duration_s:g} s)")
 
 
 def statistics_source(*, height_m, wind20_mps, severity, exceedance, file, fields: dict):
@@ -131,17 +176,18 @@ def turbulence_wind(t: Table, sc, max_wind_mps: float):
             raise InputError("the height above the surface is outside the standard's range", file=f,
                              field=t._field("altitude_m"), value=alt,
                              allowed=f"{surface:g} .. {surface + MAX_HEIGHT_M:g} m ({form})")
-    V = t.number("airspeed_mps", required=False, min_exclusive=0.0)
+    V = t.number("airspeed_mps", required=False, min_exclusive=0.0, max=MAX_AIRSPEED_MPS)
     if V is None:
         V = _initial(sc, "speed_mps")
-        if V is None or not V > 0:
-            raise InputError("missing: the [initial] table gives no speed_mps > 0 to take it from", file=f,
-                             field=t._field("airspeed_mps"))
+        if V is None or not 0 < V <= MAX_AIRSPEED_MPS:
+            raise InputError(f"missing: the [initial] table gives no speed_mps in 0 .. {MAX_AIRSPEED_MPS:g} m/s to "
+                             "take it from", file=f, field=t._field("airspeed_mps"), value=V)
     heading = t.number("heading_deg", required=False)
     if heading is None:
         heading = _initial(sc, "heading_deg") or 0.0
-    span = t.number("span_m", min_exclusive=0.0)
-    dt = t.number("dt_s", default=sc.dt, min_exclusive=0.0, max=1.0)
+    span = t.number("span_m", min_exclusive=0.0, min=MIN_SPAN_M, max=MAX_SPAN_M)
+    from bmfcp.boundary.scenario import MAX_DT_S
+    dt = t.number("dt_s", default=sc.dt, min_exclusive=0.0, max=MAX_DT_S)
     scale = t.number("intensity_scale", default=1.0, min=0.0, max=10.0)
     w20 = t.number("wind20_mps", required=False, min=0.0, max=max_wind_mps)
     sev = t.string("severity", required=False, choices=set(SEVERITIES))
@@ -177,6 +223,10 @@ def turbulence_wind(t: Table, sc, max_wind_mps: float):
                                          V, math.inf if hold is None else hold))
         g.finish()
     t.finish()
+    layers = [turbulence_parameters(model, h, w20, exc).scaled(scale) for h in ([height] if heights is None else heights)]
+    check_grid(layers, airspeed_mps=V, duration_s=sc.duration, dt_s=dt, layers=len(layers), file=f,
+               fields={"airspeed": t._field("airspeed_mps"), "dt": t._field("dt_s"), "duration": "duration_s"},
+               max_dt_s=MAX_DT_S)
     if heights is None:
         spec = turbulence_spec(model, turbulence_parameters(model, height, w20, exc).scaled(scale), airspeed_mps=V,
                                span_m=span, duration_s=sc.duration, dt_s=dt, heading_rad=math.radians(heading))

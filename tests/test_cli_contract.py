@@ -17,6 +17,7 @@ from bmfcp.boundary import api, batch, runner
 from bmfcp.boundary.cli import main
 from bmfcp.environment.atmosphere import (StandardAtmosphere1976, StevensLewisAtmosphere, altitude_range)
 from bmfcp.params.errors import InputError
+from test_cli_contract_props import quiet_helpers
 
 SCEN = Path(bmfcp.__file__).parent / "boundary" / "scenarios"
 DOUBLET = (SCEN / "f18-doublet.toml").read_text()
@@ -44,6 +45,7 @@ def no_work(monkeypatch):
     monkeypatch.setattr(linearize, "run_linear", _boom)
     monkeypatch.setattr(linear_runner, "run_linear", _boom)
     monkeypatch.setattr(integrate, "run_fixed_step", _boom)
+    quiet_helpers(monkeypatch)       # nor a preload compiling in the background (its doc)
 
 
 def run_cli(argv, capsys):

@@ -54,7 +54,20 @@ def no_work():
         mp.setattr(batch, "_batch_program", _boom)
         mp.setattr(linearize, "run_linear", _boom)
         mp.setattr(integrate, "run_fixed_step", _boom)
+        quiet_helpers(mp)
         yield
+
+
+def quiet_helpers(mp):
+    """No work in the background either. ``bmfcp run`` starts compiling the run's program in a
+    thread before its trim (``runner.preload_programs``): a compilation per program (a mutated
+    duration is another program; 10-160 s each measured for these bases) that decides nothing, as
+    a preload never fails (``api.preload_simulate`` catches everything): here it has nothing to
+    do, as without a cache folder. And no plotting process is started for a figure that no run
+    will draw (``PlotWorker``: a process per command)."""
+    from bmfcp.motion import program_cache
+    mp.setattr(program_cache, "preload", lambda *a, **k: None)
+    mp.setenv("BMFCP_PLOT_WORKER", "off")
 
 
 def cli(argv):
@@ -276,13 +289,19 @@ def short_scenario(tmp_path_factory):
        name=st.sampled_from(sorted(DISPERSIBLE)),
        value=st.one_of(st.floats(-1e6, 1e6), st.sampled_from([0.0, -1.0, 1.0, 5.0, 1e300, -1e300, 0.5, 90.0]))
        | st.none())
-def test_batch_options(short_scenario, tmp_path, runs, seed, name, value):
+def test_batch_options(short_scenario, f18, tmp_path, monkeypatch, runs, seed, name, value):
+    # A 256 MiB machine (its output limit, a quarter: some 5,000 runs of this scenario): the rule
+    # checked (work exactly when the runs fit, whatever the limit) is the same, and both sides of
+    # the limit are still drawn. At this machine's 23 GiB (millions of runs fit) an example of a
+    # million runs spent 90-115 s drawing its runs' seeds and dispersions (batch.draw_values, a
+    # generator per run) before it got to the stubbed batch program.
+    monkeypatch.setattr(api, "physical_memory_bytes", lambda: 2**28)
     argv = ["batch", short_scenario, f"--runs={runs}", f"--seed={seed}", "--out", tmp_path / "o"]
     if value is not None:
         argv.append(f"--disperse={name}={value!r}")
     rc, out = cli(argv)
     outcome = decided(rc, out)
-    names = api.output_names(bmfcp.load_aircraft("f18harv"), data_range=True)   # what the batch checks
+    names = api.output_names(f18, data_range=True)      # what the batch checks (f18: f18harv)
     limit = api.memory_limit_bytes()
     fits = limit is None or max(runs, 1) * 11 * len(names) * 8 <= limit
     ok = runs >= 1 and 0 <= seed <= 2**63 - 1 and fits and (value is None or DISPERSIBLE[name](value))

@@ -18,6 +18,7 @@ from bmfcp.motion.integrate import output_grid
 from bmfcp.params import daveml
 from bmfcp.params.errors import InputError
 from bmfcp.params.schema import DATA_DIR
+from test_cli_contract_props import quiet_helpers
 
 SRC = Path(bmfcp.__file__).parent
 
@@ -230,6 +231,7 @@ def no_work(monkeypatch):
     monkeypatch.setattr(linearize, "run_linear", _boom)
     monkeypatch.setattr(linear_runner, "run_linear", _boom)
     monkeypatch.setattr(integrate, "run_fixed_step", _boom)
+    quiet_helpers(monkeypatch)       # nor a preload compiling in the background (its doc)
 
 
 def _expect_2(rc, out, *patterns):

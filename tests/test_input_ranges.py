@@ -169,6 +169,18 @@ def test_a_normal_is_refused_at_its_first_bad_draw_with_its_run_index(files, f18
     assert rc == 1 and "WorkStarted" in out, out
 
 
+def test_dispersed_wind_components_are_checked_as_one_wind(files, f18, f18_level_trim):
+    """Each component within 200 m/s, but 150 north and 150 east make 212 m/s: refused, at the
+    CLI before the trim and from simulate_batch, as bmfcp.simulate refuses such a wind."""
+    rc, out, _ = cli(["batch", files["F"], "--runs", "2", "--disperse", "wind_north_mps=150", "--disperse",
+                      "wind_east_mps=150", "--out", files["out"]])
+    refused(rc, out, r"--disperse", r"got 212\.13", r"200 m/s")
+    with no_work(), pytest.raises(InputError, match=r"200 m/s") as e:
+        batch.simulate_batch(f18, [f18_level_trim, f18_level_trim], wind=[[0.0, 0.0, 0.0], [150.0, 150.0, 0.0]],
+                             duration=0.1)
+    assert e.value.field == "wind"
+
+
 # ----------------------------------------------------------------------------------------------
 # class 7: control limits
 # ----------------------------------------------------------------------------------------------

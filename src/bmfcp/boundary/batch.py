@@ -396,6 +396,8 @@ def _winds(wind, n):
     if w.ndim != 2 or w.shape[1] != 3 or not np.all(np.isfinite(w)):
         raise InputError("wind must be three finite numbers (north, east, down) m/s, an (N, 3) array, a wind "
                          "model or a list of N wind models", field="wind", value=w.shape)
+    from bmfcp.boundary.api import check_wind_vector
+    check_wind_vector(w, field="wind")          # each run's wind speed <= MAX_WIND_MPS, as bmfcp.simulate's
     w = _broadcast_runs(w, n, "wind")
     return ConstantWind(jnp.asarray(w)), True
 
@@ -1198,7 +1200,14 @@ def prepare_batch(sc, disp, n_runs: int, seed: int, *, memory_runs: int | None =
                          field="wind.kind", value=kind, allowed='"turbulence" or "carrier_airwake" with [wind.free_air]')
     if any(d.name in RUN_WIND_FIELDS or (d.name == SHIP_SPEED_PATH and kind == "carrier_airwake") for d in disp):
         wind_for_runs = lambda drawn, _sc=sc: seeded_winds(_sc, drawn)     # noqa: E731
-    draw_dispersions(aircraft, disp, seed, n_runs)    # every run's draws checked before the trim
+    drawn = draw_dispersions(aircraft, disp, seed, n_runs)    # every run's draws checked before the trim
+    if any(d.name in WIND_FIELDS for d in disp):      # and the wind they make with the scenario's
+        w = np.repeat(np.asarray(wind.wind_ltp if isinstance(wind, ConstantWind) else np.zeros(3), dtype=float)
+                      .reshape(1, 3), n_runs, axis=0)
+        for d in disp:
+            if d.name in WIND_FIELDS:
+                w[:, WIND_FIELDS.index(d.name)] = drawn[d.name]
+        api.check_wind_vector(w, field="--disperse (the wind of a run)")
     tp, c0, u0 = initial_condition(sc, aircraft, api.trim)
     controller = None
     if sc.controller is not None:

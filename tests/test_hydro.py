@@ -552,3 +552,60 @@ def test_from_params_builds_and_validates():
         Buoyancy.from_params({"hull": bad})
     with pytest.raises(ValueError, match="no segment named"):
         PlaningHydrodynamics.from_params({"hull": HULL_TABLE, "planing_surfaces": ["afterbody"]})
+
+
+# ----------------------------------------------------------------------------- the program's form
+def _nc4_hydro():
+    import tomllib
+    from pathlib import Path
+
+    import bmfcp
+    hull = tomllib.loads((Path(bmfcp.__file__).parent / "params/data/seaplane/hull.toml").read_text())
+    return PlaningHydrodynamics.from_params({"hull": hull, "planing_surfaces": ["forebody", "afterbody"]})
+
+
+def test_stacked_planing_surfaces_equal_each_surface_alone():
+    """The planing surfaces are evaluated together, over their stacked parameters, the shorter
+    keel padded with its bow point (``planing.PlaningSurface``). A zero-length edge adds exact
+    zeros to the wetted keel chord, so each surface's stacked state is its state evaluated alone
+    up to rounding. NC-4: a 6-station forebody and a 4-station afterbody, both wetted at 8 deg
+    trim (step 0.15 m deep, afterbody tail 0.09 m)."""
+    P = _nc4_hydro()
+    th = math.radians(8.0)
+    fc = make_fc([0.0, 0.0, -2.2], theta=th, v_b=horizontal_motion(th, 20.0), omega=(0.01, 0.02, -0.01),
+                 mass=12927.0)
+    both = P.surface_states(fc)
+    for i, k in enumerate(P.surfaces):
+        alone = P.surface_state(fc, k)
+        assert float(alone.draft) > 0.05 and float(alone.L_K) > 0.1          # the surface is wetted
+        for name in ("draft", "tau_deg", "L_K", "lam", "lift_dyn", "drag_p", "D_F", "B33", "r_cp", "r_f", "e_f"):
+            np.testing.assert_allclose(np.asarray(getattr(both, name)[i]), np.asarray(getattr(alone, name)),
+                                       rtol=1e-12, atol=1e-12, err_msg=f"{P.hull.segments[k].name}.{name}")
+
+
+def test_water_forces_trace_without_matrix_products():
+    """No matrix product in the water forces (their vector algebra is written out, ``hull.dot3``,
+    ``hull.rows_times``, ``hull.integrate``): XLA's CPU backend makes a dot a library call of its
+    own, and one such call in a step keeps the run's integration loop from being compiled as one
+    kernel (the small-while-loop option, ``bmfcp.boundary.config``), which doubled the seaplane's
+    step time (benchmarks/RESULTS.md, "The seaplane's water forces as arrays")."""
+    P = _nc4_hydro()
+    B = Buoyancy(hull=P.hull)
+    th = math.radians(5.0)
+    fc = make_fc([0.0, 0.0, -2.2], theta=th, v_b=horizontal_motion(th, 15.0), mass=12927.0)
+
+    def primitives(jaxpr, seen):
+        for e in jaxpr.eqns:
+            seen.add(e.primitive.name)
+            for v in e.params.values():
+                for s in (v if isinstance(v, (list, tuple)) else [v]):
+                    if isinstance(s, jax.extend.core.ClosedJaxpr):
+                        primitives(s.jaxpr, seen)
+                    elif isinstance(s, jax.extend.core.Jaxpr):
+                        primitives(s, seen)
+        return seen
+
+    for name, f in (("buoyancy", lambda fc: B.wrench(fc)), ("planing", lambda fc: P.wrench(fc)),
+                    ("planing outputs", lambda fc: P.outputs(fc, None))):
+        prims = primitives(jax.make_jaxpr(f)(fc).jaxpr, set())
+        assert "dot_general" not in prims, name

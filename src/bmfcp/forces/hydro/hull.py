@@ -185,26 +185,39 @@ class HullGeometry(eqx.Module):
         raise ValueError(f"hull: no segment named '{name}'; have {[s.name for s in self.segments]}")
 
     def sections(self) -> Sections:
+        """The quadrature sections of all segments, stacked (one row per section, S in all).
+
+        Each station interval is cut at the ``n_sub`` Simpson fractions and every field is
+        interpolated linearly between its two stations, as the geometry is described. The
+        stations of all segments are laid side by side and the fields stacked, so this is one
+        gather of the intervals' end stations and one interpolation for every field of every
+        segment (``_intervals`` lists the intervals: no interval spans two segments)."""
         s, w = _simpson_fractions(self.n_sub)
-        parts = {k: [] for k in Sections._fields}
-        for k, seg in enumerate(self.segments):
-            x = seg.x_m
-            h = x[1:] - x[:-1]                                  # (N-1,)
+        aft, seg_of = self._intervals()
+        segs = self.segments
 
-            def fine(v):
-                return (v[:-1, None] + (v[1:] - v[:-1])[:, None] * s[None, :]).reshape(-1)
+        def cat(field):
+            return jnp.concatenate([jnp.broadcast_to(field(g), g.x_m.shape) for g in segs])
 
-            parts["x"].append(fine(x))
-            parts["keel_z"].append(fine(seg.keel_z_m))
-            parts["chine_z"].append(fine(seg.chine_z_m))
-            parts["deck_z"].append(fine(seg.deck_z_m))
-            parts["half_beam"].append(fine(seg.half_beam_m))
-            parts["weight"].append((h[:, None] * w[None, :]).reshape(-1))
-            m = (x.shape[0] - 1) * (self.n_sub + 1)
-            parts["y_c"].append(jnp.broadcast_to(seg.y_m, (m,)))
-            parts["segment"].append(np.full(m, k))
-        cat = {k: (np.concatenate(v) if k == "segment" else jnp.concatenate(v)) for k, v in parts.items()}
-        return Sections(**cat)
+        keel, half_beam = cat(lambda g: g.keel_z_m), cat(lambda g: g.half_beam_m)
+        chine = keel - half_beam * jnp.tan(cat(lambda g: g.deadrise_rad))      # HullSegment.chine_z_m
+        st = jnp.stack([cat(lambda g: g.x_m), cat(lambda g: g.y_m), keel, chine, cat(lambda g: g.deck_z_m), half_beam])
+        a, b = st[:, aft], st[:, aft + 1]                                        # (6, intervals)
+        fine = (a[:, :, None] + (b - a)[:, :, None] * s[None, None, :]).reshape(6, -1)
+        weight = ((b[0] - a[0])[:, None] * w[None, :]).reshape(-1)
+        return Sections(x=fine[0], y_c=fine[1], keel_z=fine[2], chine_z=fine[3], deck_z=fine[4], half_beam=fine[5],
+                        weight=weight, segment=np.repeat(seg_of, self.n_sub + 1))
+
+    def _intervals(self):
+        """(index of each station interval's aft station among all segments' stations laid side
+        by side, the interval's segment index): static, from the segments' station counts."""
+        aft, seg_of, first = [], [], 0
+        for k, g in enumerate(self.segments):
+            n = int(np.shape(g.x_m)[0])
+            aft.append(first + np.arange(n - 1))
+            seg_of.append(np.full(n - 1, k))
+            first += n
+        return np.concatenate(aft), np.concatenate(seg_of)
 
     @classmethod
     def from_params(cls, d: dict) -> "HullGeometry":
@@ -269,9 +282,28 @@ class Immersion(NamedTuple):
         return safe_div(self.moment, self.volume)
 
 
+# The water forces' vector algebra on arrays of 3-vectors (..., 3), written out: XLA makes a
+# matrix product a library call of its own, and one such call in the run's step keeps XLA from
+# compiling the whole step loop as one kernel (``bmfcp.boundary.config``: the small-while-loop
+# option): the seaplane's RK4 step then ran as some 900 kernels, launched one by one.
+def dot3(a, b):
+    """a . b over the last axis of 3-vectors (broadcast)."""
+    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
+
+
+def rows_times(v, M):
+    """``v @ M`` for 3-vectors ``v`` (..., 3) and a 3x3 ``M``: the rows of M weighted by v's components."""
+    return v[..., 0:1] * M[0] + v[..., 1:2] * M[1] + v[..., 2:3] * M[2]
+
+
+def integrate(weight, f):
+    """The integrals over x of the strip quantities ``f`` (S, ...): sum of weight * f over the strips."""
+    return jnp.sum(weight.reshape(weight.shape + (1,) * (f.ndim - 1)) * f, axis=0)
+
+
 def point_depth(fc: FlightCondition, r_b):
     """Depth below the local water surface of body points ``r_b`` (..., 3) [m]; negative above."""
-    p = fc.position_ltp + r_b @ fc.R_b_from_ltp           # LTP position: p_cm + R^T r
+    p = fc.position_ltp + rows_times(r_b, fc.R_b_from_ltp)          # LTP position: p_cm + R^T r
     eta = fc.environment.water.elevation(p[..., 0], p[..., 1], fc.t)
     return p[..., 2] + eta
 
@@ -289,15 +321,19 @@ def immerse(hull: HullGeometry, fc: FlightCondition) -> Immersion:
     keel_b = jnp.stack([sec.x, sec.y_c, sec.keel_z], axis=-1)            # (S, 3)
     c = point_depth(fc, keel_b) - (ny * sec.y_c + nz * sec.keel_z)      # depth at (y, z) = c + ny y + nz z
 
+    # the pentagon's five edges, each from vertex a to vertex b: keel -> port chine -> port deck ->
+    # starboard deck -> starboard chine -> keel (S, 5)
     yc, hb = sec.y_c, sec.half_beam
-    vy = jnp.stack([yc, yc - hb, yc - hb, yc + hb, yc + hb], axis=-1)                  # (S, 5)
-    vz = jnp.stack([sec.keel_z, sec.chine_z, sec.deck_z, sec.deck_z, sec.chine_z], axis=-1)
-    d = c[:, None] + ny * vy + nz * vz                                                 # vertex depths
+    port, stbd = yc - hb, yc + hb
+    ay = jnp.stack([yc, port, port, stbd, stbd], axis=-1)
+    by = jnp.stack([port, port, stbd, stbd, yc], axis=-1)
+    az = jnp.stack([sec.keel_z, sec.chine_z, sec.deck_z, sec.deck_z, sec.chine_z], axis=-1)
+    bz = jnp.stack([sec.chine_z, sec.deck_z, sec.deck_z, sec.chine_z, sec.keel_z], axis=-1)
+    da = c[:, None] + ny * ay + nz * az                                                # vertex depths
+    db = c[:, None] + ny * by + nz * bz
 
     # origin of the section coordinates on the waterline: P0 = -c (ny, nz) / (ny^2 + nz^2)
     p0y, p0z = -c * ny / nn, -c * nz / nn
-    ay, az, da = vy, vz, d
-    by, bz, db = jnp.roll(vy, -1, axis=-1), jnp.roll(vz, -1, axis=-1), jnp.roll(d, -1, axis=-1)
     wa, wb = da > 0.0, db > 0.0
     t_star = jnp.clip(safe_div(da, da - db), 0.0, 1.0)
     t_lo = jnp.where(wa, 0.0, jnp.where(wb, t_star, 0.0))
@@ -306,19 +342,22 @@ def immerse(hull: HullGeometry, fc: FlightCondition) -> Immersion:
     Ay, Az = ay + t_lo * ey - p0y[:, None], az + t_lo * ez - p0z[:, None]
     By, Bz = ay + t_hi * ey - p0y[:, None], az + t_hi * ez - p0z[:, None]
     cross = Ay * Bz - By * Az
-    area = 0.5 * jnp.sum(cross, axis=-1)
-    qy = jnp.sum((Ay + By) * cross, axis=-1) / 6.0 + p0y * area      # integral of y dA
-    qz = jnp.sum((Az + Bz) * cross, axis=-1) / 6.0 + p0z * area      # integral of z dA
     edge_len = jnp.sqrt(ey * ey + ez * ez + 1e-30)
-    girth = jnp.sum((t_hi - t_lo) * edge_len, axis=-1)
-
     # waterline chord from the entry (dry -> wet) and exit (wet -> dry) crossings
     xy, xz = ay + t_star * ey - p0y[:, None], az + t_star * ez - p0z[:, None]
     s_cross = u2[0] * xy + u2[1] * xz
     entry = jnp.logical_and(~wa, wb)
     exit_ = jnp.logical_and(wa, ~wb)
-    s_in = jnp.sum(jnp.where(entry, s_cross, 0.0), axis=-1)
-    s_out = jnp.sum(jnp.where(exit_, s_cross, 0.0), axis=-1)
+    # each section's sums over its five clipped edges, summed at once: the shoelace area and first
+    # moments, the wetted girth and the waterline positions of the entry and exit crossings
+    per_edge = jnp.stack([cross, (Ay + By) * cross, (Az + Bz) * cross, (t_hi - t_lo) * edge_len,
+                          jnp.where(entry, s_cross, 0.0), jnp.where(exit_, s_cross, 0.0)], axis=-1)    # (S, 5, 6)
+    sums = jnp.sum(per_edge, axis=1)
+    area = 0.5 * sums[:, 0]
+    qy = sums[:, 1] / 6.0 + p0y * area      # integral of y dA
+    qz = sums[:, 2] / 6.0 + p0z * area      # integral of z dA
+    girth = sums[:, 3]
+    s_in, s_out = sums[:, 4], sums[:, 5]
     chord = jnp.abs(s_out - s_in)
     s_mid = 0.5 * (s_in + s_out)
     mid_y, mid_z = p0y + u2[0] * s_mid, p0z + u2[1] * s_mid
@@ -326,13 +365,15 @@ def immerse(hull: HullGeometry, fc: FlightCondition) -> Immersion:
 
     cen_y, cen_z = safe_div(qy, area), safe_div(qz, area)
     centroid = jnp.stack([sec.x, cen_y, cen_z], axis=-1)
-    w = sec.weight
-    volume = jnp.sum(w * area)
-    moment = jnp.stack([jnp.sum(w * sec.x * area), jnp.sum(w * qy), jnp.sum(w * qz)])
-    sec_depth = jnp.max(d, axis=-1)
+    # the hull's integrals over x (composite Simpson: the sum of weight x integrand), in one product
+    totals = integrate(sec.weight, jnp.stack([area, sec.x * area, qy, qz, girth, chord, chord / (chord + 1e-3)],
+                                             axis=-1))
+    volume, mx, my, mz, wetted, waterplane, wl_length = (totals[i] for i in range(7))
+    moment = jnp.stack([mx, my, mz])
+    sec_depth = jnp.max(da, axis=-1)
     return Immersion(
-        volume=volume, moment=moment, wetted_area=jnp.sum(w * girth), waterplane_area=jnp.sum(w * chord),
-        waterline_length=jnp.sum(w * chord / (chord + 1e-3)), max_depth=jnp.max(sec_depth), n_b=n, u_b=u_b,
+        volume=volume, moment=moment, wetted_area=wetted, waterplane_area=waterplane,
+        waterline_length=wl_length, max_depth=jnp.max(sec_depth), n_b=n, u_b=u_b,
         sec=sec, area=area, centroid=centroid, chord=chord, chord_mid=chord_mid, sec_depth=sec_depth, keel_b=keel_b)
 
 

@@ -50,13 +50,14 @@ which the energy tests use. Water-relative velocities subtract the water's veloc
 from __future__ import annotations
 
 import math
-from typing import ClassVar
+from typing import ClassVar, NamedTuple
 
 import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 
+from bmfcp.coords import cross3
 from bmfcp.forces.base import FlightCondition, Force, Wrench
 from bmfcp.forces.hydro import impact as wedge
 from bmfcp.forces.hydro import savitsky as sav
@@ -64,7 +65,7 @@ from bmfcp.forces.hydro._smooth import (relu_smooth, safe_div, safe_norm, safe_p
                                         smooth_min, smootherstep, sqrt_regularised)
 from bmfcp.forces.hydro.buoyancy import contact_outputs
 from bmfcp.forces.hydro.friction import ittc57_cf_floored, planing_friction
-from bmfcp.forces.hydro.hull import HullGeometry, Immersion, immerse, point_depth
+from bmfcp.forces.hydro.hull import HullGeometry, Immersion, dot3, immerse, integrate, point_depth, rows_times
 from bmfcp.forces.hydro.params import check_keys, gravity_moved, number
 
 _DEG = math.pi / 180.0
@@ -77,8 +78,29 @@ def _relu_c2(x, eps):
 _V_EPS = 1e-6      # m/s: regularises |v| so that v/|v| is finite at rest (terms using it vanish as V^2)
 
 
+def _cross(a, b):
+    """``a x b`` for arrays of 3-vectors (..., 3), broadcast, written out (``jnp.cross`` traces
+    into several times as many operations)."""
+    return jnp.stack([a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
+                      a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
+                      a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]], axis=-1)
+
+
+class PlaningSurface(NamedTuple):
+    """The parameters of a planing surface (one hull segment), from its stations; stacked over
+    the surfaces (a leading axis on every field) they are evaluated together
+    (:meth:`PlaningHydrodynamics.surface_states`)."""
+    keel: jnp.ndarray       # (N, 3) keel points from the trailing edge (the step) to the bow [m]; a
+                            # keel padded to a longer one's N repeats its bow point (a zero-length
+                            # edge, which adds nothing to the wetted chord)
+    half_beam: jnp.ndarray  # chine half-beam at the trailing edge [m]
+    deadrise: jnp.ndarray   # deadrise at the trailing edge [rad]
+    length: jnp.ndarray     # trailing edge to bow along x [m] (caps the wetted length)
+
+
 class PlaningSurfaceState(eqx.Module):
-    """Savitsky's quantities of one planing surface at one instant (body axes, SI; from the CM)."""
+    """Savitsky's quantities of one planing surface at one instant (body axes, SI; from the CM);
+    from :meth:`PlaningHydrodynamics.surface_states`, with a leading axis over the surfaces."""
     r_te: jnp.ndarray       # trailing edge of the keel (the step) [m]
     k: jnp.ndarray          # unit vector forward along the wetted keel chord
     b: jnp.ndarray          # beam [m]
@@ -138,18 +160,40 @@ class PlaningHydrodynamics(Force):
         """Water-relative velocity of body point(s) r_b (..., 3), body axes: the point's velocity
         less the water's at the point's horizontal position (a current, the orbital velocity of
         waves: ``environment.water.current``), so that each strip meets its own wave."""
-        p = fc.position_ltp + r_b @ fc.R_b_from_ltp            # (..., 3) NED of the points
+        p = fc.position_ltp + rows_times(r_b, fc.R_b_from_ltp)         # (..., 3) NED of the points
         v_water_ltp = fc.environment.water.current(p[..., 0], p[..., 1], fc.t)
-        return fc.v_b + jnp.cross(fc.omega_b, r_b) - v_water_ltp @ fc.R_b_from_ltp.T
+        return fc.v_b + _cross(fc.omega_b, r_b) - rows_times(v_water_ltp, fc.R_b_from_ltp.T)
 
-    # ------------------------------------------------------------------ one planing surface
+    # ------------------------------------------------------------------ the planing surfaces
+    def surface_parameters(self, k: int, n_points: int | None = None) -> PlaningSurface:
+        """The :class:`PlaningSurface` of hull segment ``k``, its keel padded to ``n_points``."""
+        seg = self.hull.segments[k]
+        n = int(np.shape(seg.x_m)[0])
+        keel = jnp.stack([seg.x_m, jnp.broadcast_to(seg.y_m, seg.x_m.shape), seg.keel_z_m], axis=-1)   # (N, 3)
+        if n_points is not None and n_points > n:
+            keel = keel[np.minimum(np.arange(n_points), n - 1)]
+        return PlaningSurface(keel=keel, half_beam=seg.half_beam_m[0], deadrise=seg.deadrise_rad[0],
+                              length=seg.x_m[-1] - seg.x_m[0])
+
+    def surface_states(self, fc: FlightCondition) -> "PlaningSurfaceState":
+        """Savitsky quantities of all the planing surfaces at this instant, stacked in the order
+        of ``surfaces``: one evaluation of :meth:`surface_state_of` over their stacked parameters."""
+        n_points = max(int(np.shape(self.hull.segments[k].x_m)[0]) for k in self.surfaces)
+        params = [self.surface_parameters(k, n_points) for k in self.surfaces]
+        stacked = jax.tree_util.tree_map(lambda *leaves: jnp.stack(leaves), *params)
+        return jax.vmap(lambda p: self.surface_state_of(fc, p))(stacked)
+
     def surface_state(self, fc: FlightCondition, k: int) -> "PlaningSurfaceState":
         """Savitsky quantities of planing surface ``k`` (segment index) at this instant."""
-        seg = self.hull.segments[k]
+        return self.surface_state_of(fc, self.surface_parameters(k))
+
+    # ------------------------------------------------------------------ one planing surface
+    def surface_state_of(self, fc: FlightCondition, surface: PlaningSurface) -> "PlaningSurfaceState":
+        """Savitsky quantities of one planing surface (its :class:`PlaningSurface`) at this instant."""
         rho = fc.environment.water.density
         nu = fc.environment.water.kinematic_viscosity
         n = fc.R_b_from_ltp[:, 2]
-        keel = jnp.stack([seg.x_m, jnp.broadcast_to(seg.y_m, seg.x_m.shape), seg.keel_z_m], axis=-1)   # (N, 3)
+        keel = surface.keel                                          # (N, 3)
         r_te = keel[0]
         # wetted keel chord: from the trailing edge forward along the keel polyline while it is
         # wet, to where it leaves the water (or to the bow). Its angle to the water is Savitsky's
@@ -160,16 +204,18 @@ class PlaningHydrodynamics(Force):
         run = jnp.cumprod((D > 0.0).astype(D.dtype))
         t_x = jnp.clip(safe_div(D[:-1], D[:-1] - D[1:]), 0.0, 1.0)
         frac = run[:-1] * jnp.where(run[1:] > 0.0, 1.0, t_x)
-        frac = frac.at[0].set(jnp.maximum(frac[0], 1e-6))            # keeps a direction at zero wetting
+        floor = np.zeros(frac.shape[0])
+        floor[0] = 1e-6
+        frac = jnp.maximum(frac, floor)                              # keeps a direction at zero wetting
         chord = jnp.sum(frac[:, None] * e, axis=0)
         drop = jnp.sum(frac * (D[:-1] - D[1:]))
         chord_len = jnp.linalg.norm(chord)
         kv = chord / chord_len                                       # forward along the wetted keel
-        up = jnp.cross(jnp.array([0.0, 1.0, 0.0]), kv)             # keel normal, up, symmetry plane
-        b = 2.0 * seg.half_beam_m[0]
-        beta = seg.deadrise_rad[0]
+        up = jnp.stack([kv[2], 0.0 * kv[1], -kv[0]])                # (0, 1, 0) x k: keel normal, up, symmetry plane
+        b = 2.0 * surface.half_beam
+        beta = surface.deadrise
         beta_deg = beta / _DEG
-        lam_max = (seg.x_m[-1] - seg.x_m[0]) / b
+        lam_max = surface.length / b
 
         d = D[0]
         tau = jnp.arcsin(jnp.clip(drop / chord_len, -1.0, 1.0))
@@ -177,7 +223,7 @@ class PlaningHydrodynamics(Force):
         tau_g = smooth_max(tau_deg, self.tau_floor_deg, 0.5)       # wetted-length geometry [deg]
         tau_l = relu_smooth(tau_deg, 0.2)                           # lift: none at or below zero trim
         v = self._rel_velocity(fc, r_te)
-        v_h = v - jnp.dot(v, n) * n
+        v_h = v - dot3(v, n) * n
         V = safe_norm(v_h, _V_EPS)
         cv = V / jnp.sqrt(fc.environment.gravity.g * b)
 
@@ -217,7 +263,7 @@ class PlaningHydrodynamics(Force):
         D_F = planing_friction(rho, V_m, area, cf)
         # ... tangential to the bottom: the water-relative velocity's part in the plane of the wetted
         # keel and the beam (along the keel in straight running, as Savitsky and Faltinsen take it)
-        v_t = v_h - jnp.dot(v_h, up) * up
+        v_t = v_h - dot3(v_h, up) * up
         e_f = v_t / safe_norm(v_t, _V_EPS)
 
         lp = lam * b * sav.centre_of_pressure_ratio(lam, cv)
@@ -236,7 +282,7 @@ class PlaningHydrodynamics(Force):
         n = fc.R_b_from_ltp[:, 2]
         e_v = s.v_h / s.V
         F_p = -self.planing_scale * (s.lift_dyn * n + s.drag_p * e_v)
-        w_cp = jnp.dot(self._rel_velocity(fc, s.r_cp), n)
+        w_cp = dot3(self._rel_velocity(fc, s.r_cp), n)
         F_p = F_p - self.planing_scale * s.B33 * w_cp * n
         F_f = -self.friction_scale * s.D_F * s.e_f
         return Wrench.from_force_at(F_p, s.r_cp) + Wrench.from_force_at(F_f, s.r_f)
@@ -248,7 +294,7 @@ class PlaningHydrodynamics(Force):
         n = imm.n_b
         r_B = imm.centre_of_buoyancy
         v = self._rel_velocity(fc, r_B)
-        v_h = v - jnp.dot(v, n) * n
+        v_h = v - dot3(v, n) * n
         V = safe_norm(v_h, _V_EPS)
         g = fc.environment.gravity.g
         x = V * V / (g * b_ref * self.hump_cv * self.hump_cv)     # (C_V / C_Vh)^2
@@ -260,28 +306,29 @@ class PlaningHydrodynamics(Force):
         F_f = -self.friction_scale * 0.5 * rho * cf * imm.wetted_area * V * v_h
         F = F_r + F_f
         # moment r_B x F, with r_B V_sub = first moment: finite at zero immersion
-        return Wrench(F, jnp.cross(r_B, F))
+        return Wrench(F, cross3(r_B, F))
 
     # ------------------------------------------------------------------ strips: damping, impact
     def _strip_wrench(self, fc: FlightCondition, imm: Immersion) -> Wrench:
+        """Damping and impact, strip by strip (all strips at once: arrays over the sections),
+        integrated over x in one product with the quadrature weights. Each strip's force lies
+        along the LTP down axis n (heave damping at the waterline chord's midpoint, impact at the
+        keel) or the waterline direction u (cross-flow drag at the section's centroid), so the
+        strips' moments sum as r_i x (f_i n) summed = (sum f_i r_i) x n."""
         rho = fc.environment.water.density
         n, u = imm.n_b, imm.u_b
-        w = imm.sec.weight
         chord = imm.chord
+        v_mid, v_cen, v_keel = self._rel_velocity(fc, jnp.stack([imm.chord_mid, imm.centroid, imm.keel_b]))
+        # heave/pitch damping pressure -c w_n over the waterline chord, per unit length (along -n)
         T_mean = jnp.minimum(safe_div(imm.area, chord, 1e-9), jnp.maximum(imm.sec_depth, 0.0))
         c_d = 2.0 * self.heave_damping_ratio * rho * safe_sqrt(fc.environment.gravity.g * T_mean)          # N s / m^3
-        v_mid = self._rel_velocity(fc, imm.chord_mid)                             # (S, 3)
-        w_n = v_mid @ n
-        f_heave = -(w * c_d * chord * w_n)[:, None] * n[None, :]
-        roll_rate = jnp.dot(jnp.cross(fc.omega_b, u), n)                                 # d(w_n)/ds
-        m_roll = -jnp.sum(w * c_d * chord ** 3 / 12.0) * roll_rate * jnp.cross(u, n)
-
+        f_heave = c_d * chord * dot3(v_mid, n)
+        # sway/yaw cross-flow drag 0.5 rho C_Dc T |v| v per unit length (along -u)
         T_lat = jnp.maximum(imm.sec_depth, 0.0)
-        v_cen = self._rel_velocity(fc, imm.centroid)
-        v_u = v_cen @ u
-        f_cross = -(w * 0.5 * rho * self.cross_flow_cd * T_lat * jnp.abs(v_u) * v_u)[:, None] * u[None, :]
-
-        # impact: von Karman / Wagner wedge momentum on strips entering the water
+        v_u = dot3(v_cen, u)
+        f_cross = 0.5 * rho * self.cross_flow_cd * T_lat * jnp.abs(v_u) * v_u
+        # impact: von Karman / Wagner wedge momentum z_dot^2 dm_a/dz on strips entering the water
+        # (along -n), divided below by 1 + m_a,total / m
         sec = imm.sec
         z = jnp.maximum(imm.sec_depth, 0.0)
         tan_b = jnp.maximum(safe_div(sec.keel_z - sec.chine_z, sec.half_beam, 1e-9), jnp.tan(self.impact_min_deadrise))
@@ -290,26 +337,30 @@ class PlaningHydrodynamics(Force):
         c, dc = wedge.capped_half_width(c_raw, sec.half_beam)
         m_a = wedge.added_mass(c, rho)
         dma_dz = jnp.pi * rho * c * dc * self.impact_gamma * cot_b
-        v_keel = self._rel_velocity(fc, imm.keel_b)
-        zdot = relu_smooth(v_keel @ n, 1e-3)
-        factor = 1.0 / (1.0 + jnp.sum(w * m_a) / fc.mass)
-        f_imp = -(self.impact_scale * factor * w * dma_dz * zdot * zdot)[:, None] * n[None, :]
+        zdot = relu_smooth(dot3(v_keel, n), 1e-3)
+        f_imp = dma_dz * zdot * zdot
 
-        F = jnp.sum(f_heave + f_cross + f_imp, axis=0)
-        M = (jnp.sum(jnp.cross(imm.chord_mid, f_heave), axis=0) + m_roll
-             + jnp.sum(jnp.cross(imm.centroid, f_cross), axis=0) + jnp.sum(jnp.cross(imm.keel_b, f_imp), axis=0))
+        integrals = integrate(sec.weight, jnp.concatenate([
+            jnp.stack([m_a, c_d * chord ** 3 / 12.0, f_heave, f_cross, f_imp], axis=-1),
+            f_heave[:, None] * imm.chord_mid, f_cross[:, None] * imm.centroid, f_imp[:, None] * imm.keel_b], axis=-1))
+        m_a_total, roll_damping, heave, cross_flow, impact = (integrals[i] for i in range(5))
+        r_heave, r_cross, r_impact = integrals[5:8], integrals[8:11], integrals[11:14]
+        k_imp = self.impact_scale / (1.0 + m_a_total / fc.mass)
+        roll_rate = dot3(cross3(fc.omega_b, u), n)                                   # d(w_n)/ds
+        m_roll = -roll_damping * roll_rate * cross3(u, n)
+        F = -((heave + k_imp * impact) * n + cross_flow * u)
+        M = m_roll - cross3(r_heave + k_imp * r_impact, n) - cross3(r_cross, u)
         return Wrench(F, M)
 
     # ------------------------------------------------------------------ the Force interface
     def evaluate_parts(self, fc: FlightCondition):
         """(total wrench, immersion, main-surface state, blend weight) at this instant."""
         imm = immerse(self.hull, fc)
-        states = [self.surface_state(fc, k) for k in self.surfaces]
-        main = states[0]
+        states = self.surface_states(fc)
+        main = jax.tree_util.tree_map(lambda a: a[0], states)
         w = smootherstep(main.cv, self.blend_cv_low, self.blend_cv_high)
-        planing = Wrench.zero()
-        for s in states:
-            planing = planing + self._surface_wrench(fc, s)
+        each = jax.vmap(lambda s: self._surface_wrench(fc, s))(states)
+        planing = Wrench(jnp.sum(each.force_b, axis=0), jnp.sum(each.moment_b, axis=0))
         disp = self._displacement_wrench(fc, imm, main.b)
         strips = self._strip_wrench(fc, imm)
         total = Wrench(w * planing.force_b + (1.0 - w) * disp.force_b + strips.force_b,

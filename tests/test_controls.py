@@ -132,7 +132,9 @@ def test_four_throttles_on_one_axis_move_together(tmp_path):
     ('spoiler = { min_deg = 0.0, max_deg = 40.0, drives = { aileron = 0.5 }, trim_gain = 2.0 }',
      "controls.spoiler.trim_gain",
      "trim_gain without trim"),
-    ('throttle = { min = 0.0, max = 1.0, default = 1.5 }', "controls.throttle.default", "outside the control"),
+    # (within the settings' range, |x| <= 1, but outside this control's own limits)
+    ('throttle = { min = 0.0, max = 0.5, default = 0.8 }', "controls.throttle.default", "outside the control"),
+    ('throttle = { min = 0.0, max = 1.0, default = 1.5 }', "controls.throttle.default", "out of range"),
     ('aileron = { min_deg = -25.0, max_deg = 25.0, drives = { aileron = 0.0 } }',
      "controls.aileron.drives.aileron", "gain of 0"),
 ])

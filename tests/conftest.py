@@ -1,4 +1,8 @@
-"""Session fixtures: each model is loaded and compiled once per test session."""
+"""Session fixtures: each model is loaded and compiled once per test session.
+
+``make test`` runs the suite in two processes (pytest-xdist, tests/README.md): each has its own
+session, so these fixtures and the memory-map bound below hold per process; the compiled programs
+are shared between them through the one cache folder."""
 import math
 import os
 from pathlib import Path

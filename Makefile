@@ -18,12 +18,12 @@ venv: $(STAMP)
 demo: $(STAMP)
 	$(PY) -m bmfcp.boundary.demo --out out
 
-# make test: the suite in one process; JOBS=2: two (pytest-xdist; a file's tests stay in one
-# process, so its module fixtures compile and fly once; the processes share the compiled programs
-# through the cache folder, tests/conftest.py). Two paid on 5 files but have not yet been run over
-# the whole suite, so CI keeps one (tests/README.md). make test-all: the tests marked slow too
+# make test: the suite in JOBS processes (pytest-xdist; a file's tests stay in one process, so its
+# module fixtures compile and fly once; the processes share the compiled programs through the
+# cache folder, tests/conftest.py). JOBS=1: one process. The whole suite has passed in two, on a
+# fresh cache (tests/README.md). make test-all: the tests marked slow too
 # (pyproject.toml's [tool.pytest.ini_options]; tests/README.md lists them and why).
-JOBS ?= 1
+JOBS ?= 2
 PYTEST_JOBS = $(if $(filter-out 1,$(JOBS)),-n $(JOBS) --dist loadfile)
 
 test: $(STAMP)

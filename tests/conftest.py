@@ -1,6 +1,6 @@
 """Session fixtures: each model is loaded and compiled once per test session.
 
-``make test JOBS=2`` runs the suite in two processes (pytest-xdist, tests/README.md): each has its own
+``make test`` runs the suite in two processes (pytest-xdist, tests/README.md): each has its own
 session, so these fixtures and the memory-map bound below hold per process; the compiled programs
 are shared between them through the one cache folder."""
 import math
